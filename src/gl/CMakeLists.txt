@@ -1,0 +1,19 @@
+# GL layer: geom + OpenGL 4.5 core (glvnd libOpenGL, no loader), EGL (headless) and GLFW (desktop).
+# Must not see ImGui or OpenCV.
+fish_embed_files(fish_shaders NAME fish::gl::embeddedShader FILES
+  ${PROJECT_SOURCE_DIR}/shaders/canvas.vert
+  ${PROJECT_SOURCE_DIR}/shaders/canvas.frag)
+
+add_library(fish_gl STATIC
+  egl_context.cpp
+  glfw_window.cpp
+  objects.cpp
+  render_target.cpp
+  shaders.cpp
+  workarounds.cpp
+  canvas_renderer.cpp)
+target_include_directories(fish_gl PUBLIC ${PROJECT_SOURCE_DIR}/src)
+# glfw is public: GlfwWindow::handle() hands out the GLFWwindow* (e.g. to ImGui's GLFW backend).
+target_link_libraries(fish_gl
+  PUBLIC fish_geom OpenGL::OpenGL glm::glm glfw
+  PRIVATE fish_shaders OpenGL::EGL fish_warnings)

@@ -1,0 +1,52 @@
+#pragma once
+// One small interface for an OpenGL 4.5 core context, with two implementations: an EGL surfaceless context
+// (EGL_PLATFORM_SURFACELESS_MESA; headless tests and CLI rendering; no X display needed) and a GLFW window
+// (the desktop editor). Both throw fish::Error(Software) with the reason when a context cannot be made.
+#include <memory>
+#include <string>
+
+#include <glm/vec2.hpp>
+
+struct GLFWwindow;
+
+namespace fish::gl {
+
+class Context {
+ public:
+  virtual ~Context() = default;
+  virtual void makeCurrent() = 0;
+  // Size of the default framebuffer in pixels; (0, 0) for a surfaceless context (render into a Framebuffer).
+  virtual glm::ivec2 framebufferSize() const = 0;
+  virtual void swapBuffers() = 0;
+  virtual std::string description() const = 0;  // GL_RENDERER / GL_VERSION, for logs and the README
+};
+
+// EGL surfaceless context, current on the calling thread when returned.
+std::unique_ptr<Context> createHeadlessContext();
+
+// Desktop window with an OpenGL 4.5 core context, current when returned; vsync on.
+class GlfwWindow final : public Context {
+ public:
+  GlfwWindow(int width, int height, const std::string& title);
+  ~GlfwWindow() override;
+  GlfwWindow(const GlfwWindow&) = delete;
+  GlfwWindow& operator=(const GlfwWindow&) = delete;
+
+  void makeCurrent() override;
+  glm::ivec2 framebufferSize() const override;
+  void swapBuffers() override;
+  std::string description() const override;
+
+  GLFWwindow* handle() const { return m_window; }
+  bool shouldClose() const;
+  void setShouldClose(bool v);
+  void setTitle(const std::string& title);
+
+ private:
+  GLFWwindow* m_window = nullptr;
+};
+
+// True when a display is reachable for GLFW (DISPLAY or WAYLAND_DISPLAY set and glfwInit succeeds).
+bool displayAvailable();
+
+}  // namespace fish::gl

@@ -1,0 +1,291 @@
+#include "image_io.h"
+
+#include <algorithm>
+#include <cctype>
+#include <fstream>
+#include <system_error>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "geom/error.h"
+
+namespace fish::seg {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+[[noreturn]] void dataError(const std::string& what, const std::string& msg) {
+  throw Error(ExitCode::DataErr, what + ": " + msg);
+}
+
+std::uint32_t be32(const std::uint8_t* p) {
+  return (std::uint32_t{p[0]} << 24) | (std::uint32_t{p[1]} << 16) | (std::uint32_t{p[2]} << 8) | p[3];
+}
+std::uint16_t be16(const std::uint8_t* p) { return static_cast<std::uint16_t>((p[0] << 8) | p[1]); }
+std::uint32_t le32(const std::uint8_t* p) {
+  return (std::uint32_t{p[3]} << 24) | (std::uint32_t{p[2]} << 16) | (std::uint32_t{p[1]} << 8) | p[0];
+}
+std::uint16_t le16(const std::uint8_t* p) { return static_cast<std::uint16_t>((p[1] << 8) | p[0]); }
+
+bool startsWith(std::span<const std::uint8_t> b, std::string_view magic) {
+  return b.size() >= magic.size() && std::equal(magic.begin(), magic.end(), b.begin(),
+                                                [](char c, std::uint8_t u) { return static_cast<std::uint8_t>(c) == u; });
+}
+
+ImageHeader jpegHeader(std::span<const std::uint8_t> b, const std::string& what) {
+  // Walk the marker segments up to the first start-of-frame (SOF0..SOF15 except DHT, JPG and DAC).
+  std::size_t i = 2;
+  while (i + 4 <= b.size()) {
+    if (b[i] != 0xFF) dataError(what, "corrupt JPEG header");
+    const std::uint8_t m = b[i + 1];
+    if (m == 0xFF) {  // fill byte
+      ++i;
+      continue;
+    }
+    if (m == 0xD8 || (m >= 0xD0 && m <= 0xD7) || m == 0x01) {  // markers without a length
+      i += 2;
+      continue;
+    }
+    const std::size_t len = be16(&b[i + 2]);
+    if (len < 2) dataError(what, "corrupt JPEG header");
+    if (m >= 0xC0 && m <= 0xCF && m != 0xC4 && m != 0xC8 && m != 0xCC) {
+      if (i + 9 > b.size()) break;
+      return {be16(&b[i + 7]), be16(&b[i + 5]), "jpeg"};
+    }
+    if (m == 0xDA || m == 0xD9) break;  // scan data or end before any frame header
+    i += 2 + len;
+  }
+  dataError(what, "JPEG without a frame header (truncated or corrupt)");
+}
+
+ImageHeader tiffHeader(std::span<const std::uint8_t> b, const std::string& what) {
+  if (b.size() < 8) dataError(what, "truncated TIFF header");
+  const bool le = b[0] == 'I';
+  auto u16 = [&](std::size_t o) { return le ? le16(&b[o]) : be16(&b[o]); };
+  auto u32 = [&](std::size_t o) { return le ? le32(&b[o]) : be32(&b[o]); };
+  const std::size_t ifd = u32(4);
+  if (ifd + 2 > b.size()) dataError(what, "truncated TIFF header");
+  const std::size_t n = u16(ifd);
+  std::int64_t w = -1, h = -1;
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t e = ifd + 2 + 12 * k;
+    if (e + 12 > b.size()) dataError(what, "truncated TIFF header");
+    const std::uint16_t tag = u16(e), type = u16(e + 2);
+    const std::uint32_t v = type == 3 ? u16(e + 8) : u32(e + 8);
+    if (tag == 256) w = v;
+    if (tag == 257) h = v;
+  }
+  if (w < 0 || h < 0) dataError(what, "TIFF header without image size");
+  if (w > INT32_MAX || h > INT32_MAX) dataError(what, "TIFF image size out of range");
+  return {static_cast<int>(w), static_cast<int>(h), "tiff"};
+}
+
+ImageHeader webpHeader(std::span<const std::uint8_t> b, const std::string& what) {
+  if (b.size() < 30) dataError(what, "truncated WebP header");
+  if (std::equal(b.begin() + 12, b.begin() + 16, "VP8X")) {
+    const int w = 1 + static_cast<int>(b[24] | (b[25] << 8) | (b[26] << 16));
+    const int h = 1 + static_cast<int>(b[27] | (b[28] << 8) | (b[29] << 16));
+    return {w, h, "webp"};
+  }
+  if (std::equal(b.begin() + 12, b.begin() + 16, "VP8L")) {
+    const std::uint32_t bits = le32(&b[21]);
+    return {static_cast<int>((bits & 0x3FFF) + 1), static_cast<int>(((bits >> 14) & 0x3FFF) + 1), "webp"};
+  }
+  if (std::equal(b.begin() + 12, b.begin() + 16, "VP8 ")) {
+    return {le16(&b[26]) & 0x3FFF, le16(&b[28]) & 0x3FFF, "webp"};
+  }
+  dataError(what, "unsupported WebP variant");
+}
+
+ImageHeader pnmHeader(std::span<const std::uint8_t> b, const std::string& what) {
+  // "P6 <w> <h> ..." with optional comments.
+  std::size_t i = 2;
+  long vals[2] = {0, 0};
+  for (long& v : vals) {
+    while (i < b.size()) {
+      if (b[i] == '#') {
+        while (i < b.size() && b[i] != '\n') ++i;
+      } else if (std::isspace(b[i])) {
+        ++i;
+      } else {
+        break;
+      }
+    }
+    if (i >= b.size() || !std::isdigit(b[i])) dataError(what, "corrupt PNM header");
+    while (i < b.size() && std::isdigit(b[i])) {
+      v = v * 10 + (b[i++] - '0');
+      if (v > INT32_MAX) dataError(what, "PNM image size out of range");
+    }
+  }
+  return {static_cast<int>(vals[0]), static_cast<int>(vals[1]), "pnm"};
+}
+
+cv::Mat decodeChecked(std::span<const std::uint8_t> bytes, const std::string& what, int flags) {
+  const ImageHeader h = readImageHeader(bytes, what);
+  if (h.width <= 0 || h.height <= 0) dataError(what, "image has no pixels");
+  const std::uint64_t px = static_cast<std::uint64_t>(h.width) * static_cast<std::uint64_t>(h.height);
+  if (px > kMaxPhotoPixels)
+    dataError(what, std::to_string(h.width) + "x" + std::to_string(h.height) + " image is larger than the " +
+                        std::to_string(kMaxPhotoPixels / 1000000) + " megapixel limit");
+  cv::Mat m;
+  try {
+    const cv::Mat buf(1, static_cast<int>(bytes.size()), CV_8U, const_cast<std::uint8_t*>(bytes.data()));
+    m = cv::imdecode(buf, flags);
+  } catch (const cv::Exception& e) {
+    dataError(what, std::string("cannot decode ") + h.format + " image (" + e.err + ")");
+  }
+  if (m.empty()) dataError(what, "cannot decode " + h.format + " image (truncated or corrupt)");
+  if (m.cols != h.width || m.rows != h.height) dataError(what, "decoded size differs from the header");
+  return m;
+}
+
+std::string describe(const fs::path& p) { return p.string(); }
+
+}  // namespace
+
+ImageHeader readImageHeader(std::span<const std::uint8_t> b, const std::string& what) {
+  if (b.empty()) dataError(what, "empty file");
+  if (startsWith(b, "\x89PNG\r\n\x1a\n")) {
+    if (b.size() < 24 || !std::equal(b.begin() + 12, b.begin() + 16, "IHDR")) dataError(what, "truncated PNG header");
+    const std::uint32_t w = be32(&b[16]), h = be32(&b[20]);
+    if (w > INT32_MAX || h > INT32_MAX) dataError(what, "PNG image size out of range");
+    return {static_cast<int>(w), static_cast<int>(h), "png"};
+  }
+  if (b.size() >= 3 && b[0] == 0xFF && b[1] == 0xD8 && b[2] == 0xFF) return jpegHeader(b, what);
+  if (startsWith(b, "BM")) {
+    if (b.size() < 26) dataError(what, "truncated BMP header");
+    const std::int32_t w = static_cast<std::int32_t>(le32(&b[18]));
+    const std::int32_t h = static_cast<std::int32_t>(le32(&b[22]));
+    if (w <= 0 || h == 0 || h == INT32_MIN) dataError(what, "BMP image size out of range");
+    return {w, h < 0 ? -h : h, "bmp"};
+  }
+  if (startsWith(b, "II*\0") || startsWith(b, std::string_view("MM\0*", 4))) return tiffHeader(b, what);
+  if (startsWith(b, "RIFF") && b.size() >= 16 && std::equal(b.begin() + 8, b.begin() + 12, "WEBP"))
+    return webpHeader(b, what);
+  if (b.size() >= 2 && b[0] == 'P' && b[1] >= '1' && b[1] <= '6') return pnmHeader(b, what);
+  dataError(what, "not an image in a supported format (PNG, JPEG, BMP, TIFF, WebP, PNM)");
+}
+
+std::vector<std::uint8_t> readFileBytes(const fs::path& path, std::uint64_t maxBytes) {
+  std::error_code ec;
+  const auto st = fs::status(path, ec);
+  if (ec || !fs::exists(st)) throw Error(ExitCode::NoInput, describe(path) + ": no such file");
+  if (!fs::is_regular_file(st)) throw Error(ExitCode::NoInput, describe(path) + ": not a regular file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(ExitCode::NoInput, describe(path) + ": cannot open for reading");
+  in.seekg(0, std::ios::end);
+  const std::streamoff size = in.tellg();
+  if (size < 0) throw Error(ExitCode::NoInput, describe(path) + ": cannot read");
+  if (size == 0) throw Error(ExitCode::DataErr, describe(path) + ": empty file");
+  if (static_cast<std::uint64_t>(size) > maxBytes) throw Error(ExitCode::DataErr, describe(path) + ": file too large");
+  in.seekg(0);
+  std::vector<std::uint8_t> bytes(static_cast<std::size_t>(size));
+  if (!in.read(reinterpret_cast<char*>(bytes.data()), size))
+    throw Error(ExitCode::NoInput, describe(path) + ": read error");
+  return bytes;
+}
+
+Image decodePhoto(std::span<const std::uint8_t> bytes, const std::string& what) {
+  cv::Mat bgr = decodeChecked(bytes, what, cv::IMREAD_COLOR);  // 8-bit, 3 channels, alpha dropped
+  Image out(bgr.cols, bgr.rows, 3);
+  cv::Mat rgb(bgr.rows, bgr.cols, CV_8UC3, out.pixels.data());
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  return out;
+}
+
+Image loadPhoto(const fs::path& path) { return decodePhoto(readFileBytes(path), describe(path)); }
+
+LabelMap decodeScribble(std::span<const std::uint8_t> bytes, const std::string& what, int expectWidth,
+                        int expectHeight) {
+  cv::Mat m = decodeChecked(bytes, what, cv::IMREAD_UNCHANGED);
+  if (m.depth() == CV_16U) m.convertTo(m, CV_8U, 1.0 / 257.0);
+  if (m.depth() != CV_8U) dataError(what, "scribble must be an 8- or 16-bit image");
+  if (m.cols != expectWidth || m.rows != expectHeight)
+    dataError(what, "scribble is " + std::to_string(m.cols) + "x" + std::to_string(m.rows) + " but the photo is " +
+                        std::to_string(expectWidth) + "x" + std::to_string(expectHeight));
+  LabelMap out(m.cols, m.rows);
+  const int ch = m.channels();
+  if (ch != 1 && ch != 3 && ch != 4) dataError(what, "unsupported channel count");
+  if (ch == 1) return out;  // grey has neither red nor blue: all unmarked
+  for (int y = 0; y < m.rows; ++y) {
+    const std::uint8_t* row = m.ptr<std::uint8_t>(y);
+    for (int x = 0; x < m.cols; ++x) {
+      const std::uint8_t* p = row + x * ch;
+      const int b = p[0], g = p[1], r = p[2];
+      if (ch == 4 && p[3] == 0) continue;
+      if (r >= 200 && g <= 80 && b <= 80) out.set(x, y, Label::Foreground);
+      else if (b >= 200 && r <= 80 && g <= 80) out.set(x, y, Label::Background);
+    }
+  }
+  return out;
+}
+
+LabelMap loadScribble(const fs::path& path, int expectWidth, int expectHeight) {
+  return decodeScribble(readFileBytes(path), describe(path), expectWidth, expectHeight);
+}
+
+namespace {
+std::vector<std::uint8_t> encode(const cv::Mat& m) {
+  std::vector<std::uint8_t> out;
+  try {
+    if (!cv::imencode(".png", m, out)) throw Error(ExitCode::Software, "PNG encoding failed");
+  } catch (const cv::Exception& e) {
+    throw Error(ExitCode::Software, std::string("PNG encoding failed: ") + e.err);
+  }
+  return out;
+}
+}  // namespace
+
+std::vector<std::uint8_t> encodeScribble(const LabelMap& labels) {
+  cv::Mat m(labels.height, labels.width, CV_8UC4, cv::Scalar(0, 0, 0, 0));
+  for (int y = 0; y < labels.height; ++y)
+    for (int x = 0; x < labels.width; ++x) {
+      const Label l = labels.at(x, y);
+      if (l == Label::Foreground) m.at<cv::Vec4b>(y, x) = {0, 0, 255, 255};
+      else if (l == Label::Background) m.at<cv::Vec4b>(y, x) = {255, 0, 0, 255};
+    }
+  return encode(m);
+}
+
+std::vector<std::uint8_t> encodePng(const Image& image) {
+  if (image.channels != 3 && image.channels != 4) throw Error(ExitCode::Software, "encodePng: need 3 or 4 channels");
+  const int type = image.channels == 3 ? CV_8UC3 : CV_8UC4;
+  const cv::Mat src(image.height, image.width, type, const_cast<std::uint8_t*>(image.pixels.data()));
+  cv::Mat bgr;
+  cv::cvtColor(src, bgr, image.channels == 3 ? cv::COLOR_RGB2BGR : cv::COLOR_RGBA2BGRA);
+  return encode(bgr);
+}
+
+std::vector<std::uint8_t> encodePng(const Mask& mask) {
+  const cv::Mat m(mask.height, mask.width, CV_8UC1, const_cast<std::uint8_t*>(mask.data.data()));
+  return encode(m);
+}
+
+Image decodePng(std::span<const std::uint8_t> bytes, const std::string& what) {
+  cv::Mat m = decodeChecked(bytes, what, cv::IMREAD_UNCHANGED);
+  if (m.depth() != CV_8U) m.convertTo(m, CV_8U, 1.0 / 257.0);
+  if (m.channels() == 1) cv::cvtColor(m, m, cv::COLOR_GRAY2BGR);
+  const int ch = m.channels();
+  if (ch != 3 && ch != 4) dataError(what, "unsupported channel count");
+  Image out(m.cols, m.rows, ch);
+  cv::Mat dst(m.rows, m.cols, ch == 3 ? CV_8UC3 : CV_8UC4, out.pixels.data());
+  cv::cvtColor(m, dst, ch == 3 ? cv::COLOR_BGR2RGB : cv::COLOR_BGRA2RGBA);
+  return out;
+}
+
+Mask decodeMask(std::span<const std::uint8_t> bytes, const std::string& what) {
+  cv::Mat m = decodeChecked(bytes, what, cv::IMREAD_GRAYSCALE);
+  Mask out(m.cols, m.rows);
+  for (int y = 0; y < m.rows; ++y) {
+    const std::uint8_t* row = m.ptr<std::uint8_t>(y);
+    for (int x = 0; x < m.cols; ++x) out.set(x, y, row[x] > 127);
+  }
+  return out;
+}
+
+Mask loadMask(const fs::path& path) { return decodeMask(readFileBytes(path), describe(path)); }
+
+}  // namespace fish::seg

@@ -1,0 +1,21 @@
+# GL layer tests. Those with a context create a headless EGL one (no display needed); all carry the label "gl".
+fish_add_gtest(gl_shaders_test SOURCES shaders_test.cpp LIBS fish_gl LABELS gl)
+fish_add_gtest(gl_context_test SOURCES context_test.cpp LIBS fish_gl LABELS gl)
+# The same cases once more with eglTerminate back on (src/gl/workarounds.cpp keeps it off by default), so the
+# display's user count is still exercised: destroying one context must not terminate the display under another.
+add_test(NAME gl_context_test.egl_terminate COMMAND gl_context_test)
+set_tests_properties(gl_context_test.egl_terminate PROPERTIES LABELS gl
+  ENVIRONMENT "FISHMODEL_GL_DISABLE_WORKAROUNDS=mesa-egl-terminate-leaks")
+fish_add_gtest(gl_objects_test SOURCES objects_test.cpp LIBS fish_gl LABELS gl)
+fish_add_gtest(gl_canvas_renderer_test SOURCES canvas_renderer_test.cpp LIBS fish_gl LABELS gl)
+
+# Prints the headless context's renderer and version (for logs and the README); not a test.
+add_executable(gl_info gl_info.cpp)
+target_link_libraries(gl_info PRIVATE fish_gl fish_warnings)
+
+# The embedding step itself (cmake/embed_files_run.cmake) on awkward bytes: quotes, backslashes, a tab, CRLF,
+# UTF-8, no final newline, and an empty file.
+fish_embed_files(gl_embed_test_files NAME fish::gl::test::embeddedTestFile FILES
+  ${CMAKE_CURRENT_SOURCE_DIR}/embed_data/tricky.txt
+  ${CMAKE_CURRENT_SOURCE_DIR}/embed_data/empty.txt)
+fish_add_gtest(gl_embed_files_test SOURCES embed_files_test.cpp LIBS gl_embed_test_files LABELS gl)
