@@ -12,6 +12,7 @@ enum class ExitCode : int {
   Usage = 64,      // EX_USAGE: bad command line
   DataErr = 65,    // EX_DATAERR: input exists but is wrong (bad image, bad scribble, empty result, ...)
   NoInput = 66,    // EX_NOINPUT: input file missing or unreadable
+  Unavailable = 69, // EX_UNAVAILABLE: a needed service (a display, a GL driver) is missing
   Software = 70,   // EX_SOFTWARE: internal error (a bug)
   CantCreate = 73, // EX_CANTCREAT: output cannot be written
   IoErr = 74,      // EX_IOERR: write failed part way

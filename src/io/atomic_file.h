@@ -1,0 +1,20 @@
+#pragma once
+// Crash-safe file replacement: the bytes go to a temporary file in the destination's folder, which is fsync'ed and
+// renamed over the destination, then the folder is fsync'ed. A reader sees the old file or the new one, never a mix.
+#include <cstdint>
+#include <filesystem>
+#include <span>
+#include <string_view>
+
+namespace fish::io {
+
+// The new file has mode 0644 (less the umask). The temporary file is ".<name>.tmp-<pid>-<n>-<random>", created with
+// O_EXCL, so concurrent writers in one or more processes never share one.
+// Throws fish::Error with a one-line message naming `path` and the system error: CantCreate when the folder is
+// missing, is not a folder or is not writable, or `path` is a folder; IoErr when writing, fsync, close or rename fail
+// (ENOSPC, EFBIG, EIO, ...). The destination is then untouched and the temporary file removed. The one exception is
+// a failed fsync of the folder after the rename (IoErr): the new content is in place but may not survive a crash.
+void writeFileAtomic(const std::filesystem::path& path, std::span<const std::uint8_t> bytes);
+void writeFileAtomic(const std::filesystem::path& path, std::string_view text);
+
+}  // namespace fish::io

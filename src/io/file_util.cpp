@@ -1,0 +1,69 @@
+#include "file_util.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdint>
+#include <cstring>
+
+#include "geom/error.h"
+
+namespace fish::io {
+
+std::string displayPath(const std::filesystem::path& path) {
+  std::string s = path.string();
+  for (char& c : s)
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = '?';
+  return s;
+}
+
+std::string readFileLimited(const std::filesystem::path& path, std::uint64_t maxBytes) {
+  const std::string name = displayPath(path);
+  // O_NONBLOCK: opening a FIFO must not wait for a writer (it is refused below); no effect on regular files.
+  int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+  if (fd < 0) {
+    int err = errno;
+    throw Error(ExitCode::NoInput, name + ": " + (err == ENOENT ? std::string("no such file")
+                                                                : "cannot open: " + std::string(std::strerror(err))));
+  }
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) throw Error(ExitCode::NoInput, name + ": cannot stat: " + std::strerror(errno));
+  if (S_ISDIR(st.st_mode)) throw Error(ExitCode::NoInput, name + ": is a folder, not a file");
+  if (!S_ISREG(st.st_mode)) throw Error(ExitCode::NoInput, name + ": not a regular file");
+  auto tooLarge = [&] {
+    return Error(ExitCode::DataErr, name + ": file is larger than the limit of " + std::to_string(maxBytes) + " bytes");
+  };
+  if (static_cast<std::uint64_t>(st.st_size) > maxBytes) throw tooLarge();
+
+  std::string out;
+  out.resize(static_cast<std::size_t>(st.st_size));
+  std::size_t got = 0;
+  for (;;) {
+    if (got == out.size()) {
+      // The file may have grown since fstat: keep reading, but never past the limit.
+      if (out.size() > maxBytes) throw tooLarge();
+      std::uint64_t cap = maxBytes == UINT64_MAX ? maxBytes : maxBytes + 1;  // one byte over = "too large"
+      out.resize(static_cast<std::size_t>(std::min<std::uint64_t>(std::max<std::uint64_t>(out.size() * 2, 4096), cap)));
+    }
+    ssize_t n = ::read(fd, out.data() + got, out.size() - got);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw Error(ExitCode::NoInput, name + ": read failed: " + std::strerror(errno));
+    }
+    if (n == 0) break;
+    got += static_cast<std::size_t>(n);
+  }
+  if (got > maxBytes) throw tooLarge();
+  out.resize(got);
+  return out;
+}
+
+}  // namespace fish::io

@@ -1,0 +1,17 @@
+#pragma once
+// Small file helpers shared by the io sources (and usable by callers that need the same checks).
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+namespace fish::io {
+
+// The path as UTF-8-ish text for one-line messages: control characters (a newline in a file name) become '?'.
+std::string displayPath(const std::filesystem::path& path);
+
+// Whole contents of a regular file. Throws fish::Error: NoInput when it is missing, not a regular file or
+// unreadable; DataErr when it is larger than maxBytes (checked before reading, and again while reading in case the
+// file grows).
+std::string readFileLimited(const std::filesystem::path& path, std::uint64_t maxBytes);
+
+}  // namespace fish::io

@@ -1,0 +1,561 @@
+#include "project_file.h"
+
+#include <cfloat>
+#include <cmath>
+#include <initializer_list>
+#include <new>
+#include <span>
+#include <string_view>
+
+#include <nlohmann/json.hpp>
+
+#include "geom/error.h"
+#include "io/atomic_file.h"
+#include "io/base64.h"
+#include "io/file_util.h"
+#include "io/sha256.h"
+#include "seg/image_io.h"
+
+namespace fish::io {
+
+namespace {
+
+using json = nlohmann::json;
+using Bytes = std::vector<std::uint8_t>;
+
+constexpr std::string_view k_format = "fishmodel-project";
+constexpr std::uint64_t k_maxProjectBytes = std::uint64_t{1} << 30;  // 1 GiB
+constexpr int k_minIterations = 1;
+constexpr int k_maxIterations = 100;
+
+std::string_view strokeKindName(StrokeKind k) {
+  switch (k) {
+    case StrokeKind::Foreground:
+      return "foreground";
+    case StrokeKind::Background:
+      return "background";
+    case StrokeKind::Erase:
+      return "erase";
+  }
+  return {};
+}
+
+std::optional<StrokeKind> parseStrokeKind(std::string_view s) {
+  for (StrokeKind k : {StrokeKind::Foreground, StrokeKind::Background, StrokeKind::Erase})
+    if (strokeKindName(k) == s) return k;
+  return std::nullopt;
+}
+
+// A value from the file, quoted for a one-line message: JSON-escaped (so control characters cannot break the line)
+// and cut short (a megabyte-long key must not become a megabyte-long message).
+std::string quote(std::string_view s) {
+  constexpr std::size_t k_max = 40;
+  std::string cut(s.substr(0, k_max));
+  std::string q = json(cut).dump(-1, ' ', false, json::error_handler_t::replace);
+  if (s.size() > k_max) q.insert(q.size() - 1, "...");
+  return q;
+}
+
+std::string sanitizeLine(std::string s) {
+  for (char& c : s)
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = ' ';
+  return s;
+}
+
+std::string sizeText(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
+
+bool finiteFloat(double v) { return std::isfinite(v) && std::fabs(v) <= FLT_MAX; }
+
+// ----------------------------------------------------------------------------------------------------------------
+// Saving. A project that could not be loaded back is refused here (a bug in the caller: ExitCode::Software), so
+// every file we write passes parseProject.
+
+[[noreturn]] void cannotSave(const std::string& msg) {
+  throw Error(ExitCode::Software, "cannot save project: " + msg);
+}
+
+void checkSavable(const Project& project) {
+  const Image& photo = project.photo;
+  if (photo.empty()) cannotSave("it has no photo");
+  if (photo.channels != 3)
+    cannotSave("the photo has " + std::to_string(photo.channels) + " channels, expected 3 (RGB)");
+  if (static_cast<std::uint64_t>(photo.width) * static_cast<std::uint64_t>(photo.height) > seg::kMaxPhotoPixels)
+    cannotSave("the photo is larger than " + std::to_string(seg::kMaxPhotoPixels) + " pixels");
+  if (photo.pixels.size() != static_cast<std::size_t>(photo.width) * photo.height * 3)
+    cannotSave("the photo's pixel buffer does not match its size");
+  const int iters = project.segmentation.iterations;
+  if (iters < k_minIterations || iters > k_maxIterations)
+    cannotSave("segmentation iterations " + std::to_string(iters) + " outside 1..100");
+  for (Part p : kAllParts) {
+    const PartState& s = project.part(p);
+    const std::string name(partName(p));
+    auto sameSize = [&](int w, int h, const char* what) {
+      if (w != photo.width || h != photo.height)
+        cannotSave("part " + name + " " + what + " is " + sizeText(w, h) + ", the photo is " +
+                   sizeText(photo.width, photo.height));
+    };
+    if (!s.baseLabels.empty()) sameSize(s.baseLabels.width, s.baseLabels.height, "base labels");
+    if (!s.mask.empty()) sameSize(s.mask.width, s.mask.height, "mask");
+    if (!s.texture.empty()) {
+      sameSize(s.texture.width, s.texture.height, "texture");
+      if (s.texture.channels != 4) cannotSave("part " + name + " texture is not RGBA");
+    }
+    for (const Stroke& st : s.strokes) {
+      if (strokeKindName(st.kind).empty()) cannotSave("part " + name + " has a stroke of unknown kind");
+      if (!(std::isfinite(st.radius) && st.radius > 0)) cannotSave("part " + name + " has a stroke radius <= 0 or NaN");
+      for (const glm::vec2& q : st.points)
+        if (!std::isfinite(q.x) || !std::isfinite(q.y)) cannotSave("part " + name + " has a non-finite stroke point");
+    }
+    for (const glm::ivec2& q : s.contour)
+      if (q.x < 0 || q.y < 0 || q.x >= photo.width || q.y >= photo.height)
+        cannotSave("part " + name + " has a contour point outside the photo");
+  }
+}
+
+json pngJson(const Bytes& png) { return base64Encode(png); }
+
+}  // namespace
+
+std::string serializeProject(const Project& project) {
+  checkSavable(project);
+  const Image& photo = project.photo;
+  Bytes photoPng = seg::encodePng(photo);
+
+  json root = json::object();
+  root["format"] = k_format;
+  root["version"] = kProjectVersion;
+  root["photo_path"] = project.photoPath;
+  root["photo"] = {{"width", photo.width},
+                   {"height", photo.height},
+                   {"sha256", sha256Hex(photoPng)},
+                   {"png", pngJson(photoPng)}};
+  root["segmentation"] = {{"iterations", project.segmentation.iterations}};
+
+  json parts = json::object();
+  for (Part p : kAllParts) {
+    const PartState& s = project.part(p);
+    json pj = json::object();
+    pj["base_labels"] = s.baseLabels.empty() ? json(nullptr) : pngJson(seg::encodeScribble(s.baseLabels));
+    json strokes = json::array();
+    for (const Stroke& st : s.strokes) {
+      json pts = json::array();
+      for (const glm::vec2& q : st.points) pts.push_back({q.x, q.y});
+      strokes.push_back({{"kind", strokeKindName(st.kind)}, {"radius", st.radius}, {"points", std::move(pts)}});
+    }
+    pj["strokes"] = std::move(strokes);
+    pj["mask"] = s.mask.empty() ? json(nullptr) : pngJson(seg::encodePng(s.mask));
+    json contour = json::array();
+    for (const glm::ivec2& q : s.contour) contour.push_back({q.x, q.y});
+    pj["contour"] = std::move(contour);
+    pj["texture"] = s.texture.empty() ? json(nullptr) : pngJson(seg::encodePng(s.texture));
+    parts[std::string(partName(p))] = std::move(pj);
+  }
+  root["parts"] = std::move(parts);
+  // photoPath is informational and may hold bytes that are not UTF-8 (Linux file names): those become U+FFFD
+  // rather than failing the save.
+  return root.dump(-1, ' ', false, json::error_handler_t::replace) + "\n";
+}
+
+namespace {
+
+// ----------------------------------------------------------------------------------------------------------------
+// Loading. Every access is type-checked; `where` is the JSON path of the value ("parts.body.strokes[2].radius")
+// so each message says exactly which value is wrong.
+
+class ProjectReader {
+ public:
+  explicit ProjectReader(std::string what) : m_what(sanitizeLine(std::move(what))) {}
+
+  [[noreturn]] void fail(const std::string& where, const std::string& msg) const {
+    throw Error(ExitCode::DataErr, m_what + ": " + (where.empty() ? msg : where + " " + msg));
+  }
+
+  Project read(const json& root) {
+    if (!root.is_object()) fail("", "is not a project file (the top level is not a JSON object)");
+    // Format first, so that some other JSON file is reported as such rather than as a missing field.
+    const json& format = need(root, "format", "");
+    if (!format.is_string() || format.get_ref<const std::string&>() != k_format)
+      fail("", "is not a fishmodel project (format is " + describe(format) + ", expected \"" + std::string(k_format) +
+                   "\")");
+    const json& version = need(root, "version", "");
+    if (!version.is_number_integer()) fail("version", "must be an integer, got " + describe(version));
+    if (version != kProjectVersion)
+      fail("", "has unsupported version " + version.dump() + " (this build reads version " +
+                   std::to_string(kProjectVersion) + ")");
+    onlyKeys(root, {"format", "version", "photo_path", "photo", "segmentation", "parts"}, "");
+
+    Project project;
+    project.photoPath = string(need(root, "photo_path", ""), "photo_path");
+    project.photo = photo(need(root, "photo", ""));
+    m_width = project.photo.width;
+    m_height = project.photo.height;
+
+    const json& seg = object(need(root, "segmentation", ""), "segmentation");
+    onlyKeys(seg, {"iterations"}, "segmentation");
+    project.segmentation.iterations = static_cast<int>(
+        integer(need(seg, "iterations", "segmentation"), "segmentation.iterations", k_minIterations, k_maxIterations));
+
+    const json& parts = object(need(root, "parts", ""), "parts");
+    for (const auto& [key, value] : parts.items()) {
+      std::optional<Part> p = parsePart(key);
+      if (!p) {
+        std::string names;
+        for (Part q : kAllParts) names += (names.empty() ? "" : ", ") + std::string(partName(q));
+        fail("parts", "has unknown part " + quote(key) + " (parts are " + names + ")");
+      }
+      project.part(*p) = part(value, "parts." + key);
+    }
+    return project;
+  }
+
+ private:
+  std::string m_what;
+  int m_width = 0;
+  int m_height = 0;
+
+  static std::string describe(const json& j) {
+    if (j.is_string()) return "the string " + quote(j.get_ref<const std::string&>());
+    if (j.is_number() || j.is_boolean() || j.is_null()) return j.dump();
+    return std::string("a ") + j.type_name();
+  }
+
+  const json& need(const json& obj, const char* key, const std::string& where) const {
+    auto it = obj.find(key);
+    if (it == obj.end()) fail(where.empty() ? std::string(key) : where + "." + key, "is missing");
+    return *it;
+  }
+
+  void onlyKeys(const json& obj, std::initializer_list<std::string_view> keys, const std::string& where) const {
+    for (const auto& item : obj.items()) {
+      bool known = false;
+      for (std::string_view k : keys) known = known || item.key() == k;
+      if (!known) fail(where, "has unknown field " + quote(item.key()));
+    }
+  }
+
+  const json& object(const json& j, const std::string& where) const {
+    if (!j.is_object()) fail(where, "must be an object, got " + describe(j));
+    return j;
+  }
+
+  const json& array(const json& j, const std::string& where) const {
+    if (!j.is_array()) fail(where, "must be an array, got " + describe(j));
+    return j;
+  }
+
+  std::string string(const json& j, const std::string& where) const {
+    if (!j.is_string()) fail(where, "must be a string, got " + describe(j));
+    return j.get<std::string>();
+  }
+
+  std::int64_t integer(const json& j, const std::string& where, std::int64_t lo, std::int64_t hi) const {
+    const std::string range = "an integer in " + std::to_string(lo) + ".." + std::to_string(hi);
+    if (!j.is_number_integer()) fail(where, "must be " + range + ", got " + describe(j));
+    if (j.is_number_unsigned() && j.get<std::uint64_t>() > static_cast<std::uint64_t>(hi))
+      fail(where, "must be " + range + ", got " + j.dump());
+    std::int64_t v = j.get<std::int64_t>();
+    if (v < lo || v > hi) fail(where, "must be " + range + ", got " + j.dump());
+    return v;
+  }
+
+  // A coordinate or radius stored as float: finite and representable (1e39 would become inf as a float).
+  float floatValue(const json& j, const std::string& where) const {
+    if (!j.is_number()) fail(where, "must be a number, got " + describe(j));
+    double v = j.get<double>();
+    if (!finiteFloat(v)) fail(where, "must be a finite number, got " + j.dump());
+    return static_cast<float>(v);
+  }
+
+  // png|null: nullopt for null, the decoded bytes for a base64 string.
+  std::optional<Bytes> png(const json& j, const std::string& where) const {
+    if (j.is_null()) return std::nullopt;
+    if (!j.is_string()) fail(where, "must be a base64 PNG string or null, got " + describe(j));
+    std::optional<Bytes> bytes = base64Decode(j.get_ref<const std::string&>());
+    if (!bytes) fail(where, "is not valid base64");
+    if (bytes->empty()) fail(where, "is an empty image");
+    return bytes;
+  }
+
+  // Header check before decoding: the embedded PNG must be a PNG of the expected size, so a huge or mislabelled
+  // image is refused before any pixel buffer is allocated.
+  void checkHeader(const Bytes& bytes, const std::string& where, int w, int h) const {
+    seg::ImageHeader header = decoding(where, [&] { return seg::readImageHeader(bytes, m_what + ": " + where); });
+    if (header.format != "png") fail(where, "is not a PNG (found " + quote(header.format) + ")");
+    if (header.width != w || header.height != h)
+      fail(where, "is " + sizeText(header.width, header.height) + ", expected " + sizeText(w, h) +
+                      (where == "photo.png" ? "" : " (the photo's size)"));
+  }
+
+  // Runs a decoder from fish_seg and makes whatever it throws a DataErr naming this file.
+  template <class F>
+  auto decoding(const std::string& where, F&& f) const -> decltype(f()) {
+    try {
+      return f();
+    } catch (const Error& e) {
+      if (e.code() == ExitCode::DataErr) throw;
+      throw Error(ExitCode::DataErr, sanitizeLine(e.what()));
+    } catch (const std::bad_alloc&) {
+      throw;
+    } catch (const std::exception& e) {
+      fail(where, std::string("cannot be decoded: ") + sanitizeLine(e.what()));
+    }
+  }
+
+  Image photo(const json& j) const {
+    const json& ph = object(j, "photo");
+    onlyKeys(ph, {"width", "height", "sha256", "png"}, "photo");
+    const auto maxSide = static_cast<std::int64_t>(seg::kMaxPhotoPixels);
+    int w = static_cast<int>(integer(need(ph, "width", "photo"), "photo.width", 1, maxSide));
+    int h = static_cast<int>(integer(need(ph, "height", "photo"), "photo.height", 1, maxSide));
+    if (static_cast<std::uint64_t>(w) * static_cast<std::uint64_t>(h) > seg::kMaxPhotoPixels)
+      fail("photo", "is " + sizeText(w, h) + ", more than " + std::to_string(seg::kMaxPhotoPixels) + " pixels");
+    std::string sha = string(need(ph, "sha256", "photo"), "photo.sha256");
+    bool hex = sha.size() == 64;
+    for (char& c : sha) {
+      if (c >= 'A' && c <= 'F') c = static_cast<char>(c - 'A' + 'a');
+      hex = hex && ((c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'));
+    }
+    if (!hex) fail("photo.sha256", "must be 64 hexadecimal digits");
+    const json& pngJson = need(ph, "png", "photo");
+    if (pngJson.is_null()) fail("photo.png", "is missing (null)");
+    Bytes bytes = *png(pngJson, "photo.png");
+    if (sha256Hex(bytes) != sha) fail("", "photo data corrupted (SHA-256 does not match photo.sha256)");
+    checkHeader(bytes, "photo.png", w, h);
+    Image img = decoding("photo.png", [&] { return seg::decodePng(bytes, m_what + ": photo.png"); });
+    if (img.width != w || img.height != h) fail("photo.png", "decodes to " + sizeText(img.width, img.height));
+    if (img.channels != 3) fail("photo.png", "must be an RGB image, got " + std::to_string(img.channels) + " channels");
+    return img;
+  }
+
+  glm::vec2 point(const json& j, const std::string& where) const {
+    if (!j.is_array() || j.size() != 2) fail(where, "must be a point [x, y], got " + describe(j));
+    return {floatValue(j[0], where + "[0]"), floatValue(j[1], where + "[1]")};
+  }
+
+  glm::ivec2 pixel(const json& j, const std::string& where) const {
+    if (!j.is_array() || j.size() != 2) fail(where, "must be a pixel [x, y], got " + describe(j));
+    if (!j[0].is_number_integer() || !j[1].is_number_integer())
+      fail(where, "must hold integer pixel coordinates, got " + describe(j[0]) + ", " + describe(j[1]));
+    bool inside = true;
+    std::int64_t v[2] = {0, 0};
+    for (int i = 0; i < 2; ++i) {
+      if (j[i].is_number_unsigned() && j[i].get<std::uint64_t>() > static_cast<std::uint64_t>(INT32_MAX))
+        inside = false;
+      else
+        v[i] = j[i].get<std::int64_t>();
+    }
+    inside = inside && v[0] >= 0 && v[1] >= 0 && v[0] < m_width && v[1] < m_height;
+    if (!inside) fail(where, j.dump() + " is outside the " + sizeText(m_width, m_height) + " photo");
+    return {static_cast<int>(v[0]), static_cast<int>(v[1])};
+  }
+
+  Stroke stroke(const json& j, const std::string& where) const {
+    object(j, where);
+    onlyKeys(j, {"kind", "radius", "points"}, where);
+    Stroke s;
+    std::string kind = string(need(j, "kind", where), where + ".kind");
+    std::optional<StrokeKind> k = parseStrokeKind(kind);
+    if (!k) fail(where + ".kind", "must be \"foreground\", \"background\" or \"erase\", got " + quote(kind));
+    s.kind = *k;
+    const json& radius = need(j, "radius", where);
+    if (!radius.is_number()) fail(where + ".radius", "must be a finite number > 0, got " + describe(radius));
+    double r = radius.get<double>();
+    if (!(finiteFloat(r) && static_cast<float>(r) > 0))
+      fail(where + ".radius", "must be a finite number > 0, got " + radius.dump());
+    s.radius = static_cast<float>(r);
+    const json& pts = array(need(j, "points", where), where + ".points");
+    s.points.reserve(pts.size());
+    for (std::size_t i = 0; i < pts.size(); ++i)
+      s.points.push_back(point(pts[i], where + ".points[" + std::to_string(i) + "]"));
+    return s;
+  }
+
+  PartState part(const json& j, const std::string& where) const {
+    object(j, where);
+    onlyKeys(j, {"base_labels", "strokes", "mask", "contour", "texture"}, where);
+    // Every field is optional (missing = none), so a hand-written project can list only what it has.
+    auto field = [&](const char* key) -> const json* {
+      auto it = j.find(key);
+      return it == j.end() ? nullptr : &*it;
+    };
+    PartState s;
+    if (const json* f = field("base_labels")) {
+      const std::string w = where + ".base_labels";
+      if (std::optional<Bytes> b = png(*f, w)) {
+        checkHeader(*b, w, m_width, m_height);
+        s.baseLabels = decoding(w, [&] { return seg::decodeScribble(*b, m_what + ": " + w, m_width, m_height); });
+        if (s.baseLabels.width != m_width || s.baseLabels.height != m_height)
+          fail(w, "decodes to " + sizeText(s.baseLabels.width, s.baseLabels.height));
+      }
+    }
+    if (const json* f = field("strokes")) {
+      const std::string w = where + ".strokes";
+      array(*f, w);
+      s.strokes.reserve(f->size());
+      for (std::size_t i = 0; i < f->size(); ++i)
+        s.strokes.push_back(stroke((*f)[i], w + "[" + std::to_string(i) + "]"));
+    }
+    if (const json* f = field("mask")) {
+      const std::string w = where + ".mask";
+      if (std::optional<Bytes> b = png(*f, w)) {
+        checkHeader(*b, w, m_width, m_height);
+        s.mask = decoding(w, [&] { return seg::decodeMask(*b, m_what + ": " + w); });
+        if (s.mask.width != m_width || s.mask.height != m_height)
+          fail(w, "decodes to " + sizeText(s.mask.width, s.mask.height));
+      }
+    }
+    if (const json* f = field("contour")) {
+      const std::string w = where + ".contour";
+      array(*f, w);
+      s.contour.reserve(f->size());
+      for (std::size_t i = 0; i < f->size(); ++i)
+        s.contour.push_back(pixel((*f)[i], w + "[" + std::to_string(i) + "]"));
+    }
+    if (const json* f = field("texture")) {
+      const std::string w = where + ".texture";
+      if (std::optional<Bytes> b = png(*f, w)) {
+        checkHeader(*b, w, m_width, m_height);
+        s.texture = decoding(w, [&] { return seg::decodePng(*b, m_what + ": " + w); });
+        if (s.texture.width != m_width || s.texture.height != m_height)
+          fail(w, "decodes to " + sizeText(s.texture.width, s.texture.height));
+        if (s.texture.channels != 4)
+          fail(w, "must be an RGBA image, got " + std::to_string(s.texture.channels) + " channels");
+      }
+    }
+    return s;
+  }
+};
+
+// nlohmann's messages start with "[json.exception.parse_error.101] "; the id means nothing to a user.
+std::string stripJsonId(const char* what) {
+  std::string s = what;
+  if (!s.empty() && s[0] == '[') {
+    std::size_t close = s.find("] ");
+    if (close != std::string::npos) s.erase(0, close + 2);
+  }
+  return sanitizeLine(s);
+}
+
+// Builds the DOM like json::parse, but also tracks where in the document the parser is, so that a syntax error
+// (or a number too large for a double, which nlohmann reports as a parse error) says which value it is in:
+// "not valid JSON at parts.body.strokes[0].radius: number overflow parsing '1e999'". Iterative, like nlohmann's
+// own parser, so deep nesting cannot overflow the stack.
+class TrackingParser final : public nlohmann::json_sax<json> {
+ public:
+  explicit TrackingParser(json& root) : m_root(root) {}
+
+  bool null() override { return value(nullptr); }
+  bool boolean(bool v) override { return value(v); }
+  bool number_integer(number_integer_t v) override { return value(v); }
+  bool number_unsigned(number_unsigned_t v) override { return value(v); }
+  bool number_float(number_float_t v, const string_t&) override { return value(v); }
+  bool string(string_t& v) override { return value(std::move(v)); }
+  bool binary(binary_t& v) override { return value(json::binary(std::move(v))); }
+  bool start_object(std::size_t) override { return open(json::value_t::object, false); }
+  bool key(string_t& k) override {
+    m_frames.back().key = k;
+    m_member = &(*m_stack.back())[k];
+    return true;
+  }
+  bool end_object() override { return close(); }
+  bool start_array(std::size_t) override { return open(json::value_t::array, true); }
+  bool end_array() override { return close(); }
+  bool parse_error(std::size_t, const std::string&, const json::exception& ex) override {
+    m_error = stripJsonId(ex.what());
+    m_where = path();
+    return false;
+  }
+
+  const std::string& error() const { return m_error; }
+  const std::string& where() const { return m_where; }
+
+ private:
+  struct Frame {
+    bool array = false;
+    std::size_t count = 0;  // elements added so far (arrays)
+    std::string key;        // last key read (objects)
+  };
+
+  json& m_root;
+  std::vector<json*> m_stack;
+  std::vector<Frame> m_frames;
+  json* m_member = nullptr;
+  std::string m_error, m_where;
+
+  template <class V>
+  json* add(V&& v) {
+    if (m_stack.empty()) {
+      m_root = json(std::forward<V>(v));
+      return &m_root;
+    }
+    json* top = m_stack.back();
+    if (top->is_array()) {
+      top->emplace_back(std::forward<V>(v));
+      ++m_frames.back().count;
+      return &top->back();
+    }
+    *m_member = json(std::forward<V>(v));
+    return m_member;
+  }
+  template <class V>
+  bool value(V&& v) {
+    add(std::forward<V>(v));
+    return true;
+  }
+  bool open(json::value_t t, bool array) {
+    m_stack.push_back(add(t));
+    m_frames.push_back({array, 0, {}});
+    return true;
+  }
+  bool close() {
+    m_stack.pop_back();
+    m_frames.pop_back();
+    return true;
+  }
+
+  // Path of the value being parsed. In an enclosing array the current element is the last one added; in the
+  // innermost array it is the one not yet added.
+  std::string path() const {
+    std::string p;
+    for (std::size_t i = 0; i < m_frames.size(); ++i) {
+      const Frame& f = m_frames[i];
+      if (f.array) {
+        std::size_t index = i + 1 < m_frames.size() ? f.count - 1 : f.count;
+        p += "[" + std::to_string(index) + "]";
+      } else if (!f.key.empty()) {
+        std::string k = f.key.size() > 40 ? f.key.substr(0, 40) + "..." : f.key;
+        p += (p.empty() ? "" : ".") + sanitizeLine(k);
+      }
+      if (p.size() > 200) return p.substr(0, 200) + "...";
+    }
+    return p;
+  }
+};
+
+}  // namespace
+
+Project parseProject(const std::string& text, const std::string& what) {
+  json root;
+  TrackingParser parser(root);
+  if (!json::sax_parse(text, &parser, json::input_format_t::json, /*strict=*/true, /*ignore_comments=*/false))
+    throw Error(ExitCode::DataErr, sanitizeLine(what) + ": not valid JSON" +
+                                       (parser.where().empty() ? "" : " at " + parser.where()) + ": " + parser.error());
+  try {
+    return ProjectReader(what).read(root);
+  } catch (const Error&) {
+    throw;
+  } catch (const json::exception& e) {
+    // Not expected (every access is checked first), but a library exception must never escape as such.
+    throw Error(ExitCode::DataErr, sanitizeLine(what) + ": unexpected content: " + stripJsonId(e.what()));
+  }
+}
+
+void saveProject(const Project& project, const std::filesystem::path& path) {
+  writeFileAtomic(path, serializeProject(project));
+}
+
+Project loadProject(const std::filesystem::path& path) {
+  return parseProject(readFileLimited(path, k_maxProjectBytes), displayPath(path));
+}
+
+}  // namespace fish::io

@@ -1,0 +1,42 @@
+#pragma once
+// Project files (*.fishproj): one JSON document holding the whole fish::Project, with images embedded as
+// base64 PNG. Written atomically. Format (version 1):
+//   { "format": "fishmodel-project", "version": 1, "photo_path": str, "photo": {"width","height","sha256","png"},
+//     "segmentation": {"iterations"},
+//     "parts": { "<name>": { "base_labels": png|null, "strokes": [{"kind","radius","points":[[x,y],...]}],
+//                            "mask": png|null, "contour": [[x,y],...], "texture": png|null } } }
+// Details: "png" values are base64 (RFC 4648, padded) PNG files; photo.sha256 is the lower-case hex SHA-256 of the
+// photo's PNG bytes (checked on load before decoding); the photo is RGB, base_labels a scribble PNG
+// (seg::encodeScribble), mask a 1-channel PNG (255 inside), texture an RGBA PNG, all at photo size. Stroke "kind"
+// is "foreground", "background" or "erase"; radius and points are photo pixels (floats); contour points are
+// integer pixels inside the photo. Every part listed is optional and so is every field inside a part (missing =
+// none); the top-level fields are required. Unknown fields and part names are errors, not ignored.
+#include <filesystem>
+#include <string>
+
+#include "geom/project.h"
+
+namespace fish::io {
+
+inline constexpr int kProjectVersion = 1;
+
+// Throws fish::Error(Software) for a project that could not be loaded back (no photo, sizes that do not match,
+// NaN radius, iterations outside 1..100, ...): every file written parses.
+std::string serializeProject(const Project& project);
+// Throws fish::Error(DataErr, "<what>: <problem>") naming what is wrong (bad JSON, wrong format/version, sizes that
+// do not match, corrupted photo data, ...), with the JSON path of the offending value.
+Project parseProject(const std::string& text, const std::string& what);
+
+void saveProject(const Project& project, const std::filesystem::path& path);  // atomic (writeFileAtomic)
+// NoInput when the file is missing or unreadable; DataErr when it is larger than 1 GiB or does not parse.
+Project loadProject(const std::filesystem::path& path);
+
+// Writes the `segment` outputs into `dir` (created if missing): NAME_mask.png, NAME_texture.png per segmented part
+// and contours.json ({"parts": {"name": [[x, y], ...]}}). Each file is written atomically.
+// Masks are 8-bit 1-channel PNGs (255 inside), textures RGBA PNGs, both at photo size; contour points are photo
+// pixels. A segmented part without a stored texture or contour gets one derived from its mask. Throws CantCreate
+// when `dir` cannot be created, IoErr/CantCreate from the writes; on any failure the files (and folders) this call
+// created are removed again, so no partial output is left behind.
+void writeSegmentationOutputs(const Project& project, const std::filesystem::path& dir);
+
+}  // namespace fish::io

@@ -1,0 +1,171 @@
+#include "io/atomic_file.h"
+
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstring>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "geom/error.h"
+#include "io_test_util.h"
+
+namespace fish::io {
+namespace {
+
+using test::listDir;
+using test::readText;
+using test::ScratchDir;
+using test::writeText;
+
+// Expects `f` to throw fish::Error with `code` and a one-line message containing each of `parts`.
+template <class F>
+void expectError(F&& f, ExitCode code, std::initializer_list<std::string> parts) {
+  try {
+    f();
+    ADD_FAILURE() << "no exception";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), code) << e.what();
+    std::string msg = e.what();
+    EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+    for (const std::string& p : parts) EXPECT_NE(msg.find(p), std::string::npos) << "'" << p << "' not in: " << msg;
+  }
+}
+
+TEST(AtomicFile, CreatesFileWithContentAndMode0644) {
+  ScratchDir dir;
+  mode_t old = ::umask(022);
+  writeFileAtomic(dir / "a.txt", std::string_view("hello"));
+  ::umask(old);
+  EXPECT_EQ(readText(dir / "a.txt"), "hello");
+  struct stat st {};
+  ASSERT_EQ(::stat((dir / "a.txt").c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 0777, 0644u);
+  EXPECT_EQ(listDir(dir.path()), std::set<std::string>{"a.txt"});
+}
+
+TEST(AtomicFile, ReplacesExistingFileAndLeavesNoTemporary) {
+  ScratchDir dir;
+  writeText(dir / "a.bin", std::string(10000, 'x'));
+  std::vector<std::uint8_t> bytes = {0, 1, 2, 255, 0, 7};
+  writeFileAtomic(dir / "a.bin", bytes);
+  std::string got = readText(dir / "a.bin");
+  EXPECT_EQ(got, std::string(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+  EXPECT_EQ(listDir(dir.path()), std::set<std::string>{"a.bin"});
+}
+
+TEST(AtomicFile, EmptyContentAndRelativePath) {
+  ScratchDir dir;
+  auto cwd = std::filesystem::current_path();
+  std::filesystem::current_path(dir.path());
+  writeFileAtomic("empty", std::string_view());
+  std::filesystem::current_path(cwd);
+  EXPECT_TRUE(std::filesystem::is_regular_file(dir / "empty"));
+  EXPECT_EQ(std::filesystem::file_size(dir / "empty"), 0u);
+}
+
+TEST(AtomicFile, LargeContentIsWrittenCompletely) {
+  ScratchDir dir;
+  std::string big(20 << 20, '\0');
+  for (std::size_t i = 0; i < big.size(); ++i) big[i] = static_cast<char>(i * 2654435761u >> 13);
+  writeFileAtomic(dir / "big", big);
+  EXPECT_EQ(readText(dir / "big"), big);
+}
+
+TEST(AtomicFile, MissingFolderIsCantCreate) {
+  ScratchDir dir;
+  expectError([&] { writeFileAtomic(dir / "nope" / "a.txt", std::string_view("x")); }, ExitCode::CantCreate,
+              {(dir / "nope" / "a.txt").string(), std::strerror(ENOENT)});
+  EXPECT_TRUE(listDir(dir.path()).empty());
+}
+
+TEST(AtomicFile, ParentIsRegularFileIsCantCreate) {
+  ScratchDir dir;
+  writeText(dir / "file", "keep");
+  expectError([&] { writeFileAtomic(dir / "file" / "a.txt", std::string_view("x")); }, ExitCode::CantCreate,
+              {(dir / "file" / "a.txt").string(), "not a folder", std::strerror(ENOTDIR)});
+  EXPECT_EQ(readText(dir / "file"), "keep");
+  EXPECT_EQ(listDir(dir.path()), std::set<std::string>{"file"});
+}
+
+TEST(AtomicFile, DestinationIsFolderIsCantCreate) {
+  ScratchDir dir;
+  std::filesystem::create_directory(dir / "sub");
+  writeText(dir / "sub" / "inside", "keep");
+  expectError([&] { writeFileAtomic(dir / "sub", std::string_view("x")); }, ExitCode::CantCreate,
+              {(dir / "sub").string(), "is a folder", std::strerror(EISDIR)});
+  EXPECT_EQ(readText(dir / "sub" / "inside"), "keep");
+  EXPECT_EQ(listDir(dir.path()), std::set<std::string>{"sub"});
+}
+
+TEST(AtomicFile, UnwritableFolderIsCantCreate) {
+  if (::geteuid() == 0) GTEST_SKIP() << "root ignores folder permissions; the file-size-limit test covers failures";
+  ScratchDir dir;
+  std::filesystem::create_directory(dir / "ro");
+  writeText(dir / "ro" / "a.txt", "old");
+  std::filesystem::permissions(dir / "ro", std::filesystem::perms::owner_read | std::filesystem::perms::owner_exec);
+  expectError([&] { writeFileAtomic(dir / "ro" / "a.txt", std::string_view("new")); }, ExitCode::CantCreate,
+              {(dir / "ro" / "a.txt").string(), std::strerror(EACCES)});
+  std::filesystem::permissions(dir / "ro", std::filesystem::perms::owner_all);
+  EXPECT_EQ(readText(dir / "ro" / "a.txt"), "old");
+  EXPECT_EQ(listDir(dir / "ro"), std::set<std::string>{"a.txt"});
+}
+
+// A write that fails part way (EFBIG after a short write, as ENOSPC would) must leave the old file as it was and
+// remove the temporary file.
+TEST(AtomicFile, FailedWriteKeepsOldFileAndRemovesTemporary) {
+  ScratchDir dir;
+  const std::string old = "old content";
+  writeText(dir / "a.txt", old);
+  const std::filesystem::path target = dir / "a.txt";
+  int rc = test::runWithFileSizeLimit(4096, [&] {
+    try {
+      writeFileAtomic(target, std::string(100000, 'n'));
+      return 1;  // should have failed
+    } catch (const Error& e) {
+      std::string msg = e.what();
+      if (e.code() != ExitCode::IoErr) return 2;
+      if (msg.find(target.string()) == std::string::npos) return 3;
+      if (msg.find(std::strerror(EFBIG)) == std::string::npos) return 4;
+      if (msg.find('\n') != std::string::npos) return 5;
+      return 0;
+    }
+  });
+  EXPECT_EQ(rc, 0);
+  EXPECT_EQ(readText(target), old);
+  EXPECT_EQ(listDir(dir.path()), std::set<std::string>{"a.txt"});
+}
+
+// Writers racing on one destination: every one succeeds, the result is one writer's complete content, and no
+// temporary file is left (names are unique per call, not per process).
+TEST(AtomicFile, ConcurrentWritersNeverMix) {
+  ScratchDir dir;
+  const std::filesystem::path target = dir / "shared.txt";
+  constexpr int k_threads = 8;
+  std::vector<std::string> contents;
+  for (int t = 0; t < k_threads; ++t) contents.push_back(std::string(50000 + t, static_cast<char>('a' + t)));
+  std::vector<std::thread> threads;
+  std::atomic<int> failures{0};
+  for (int t = 0; t < k_threads; ++t)
+    threads.emplace_back([&, t] {
+      for (int i = 0; i < 5; ++i) {
+        try {
+          writeFileAtomic(target, contents[t]);
+        } catch (...) {
+          ++failures;
+        }
+      }
+    });
+  for (auto& th : threads) th.join();
+  EXPECT_EQ(failures.load(), 0);
+  std::string got = readText(target);
+  EXPECT_NE(std::find(contents.begin(), contents.end(), got), contents.end());
+  EXPECT_EQ(listDir(dir.path()), std::set<std::string>{"shared.txt"});
+}
+
+}  // namespace
+}  // namespace fish::io
