@@ -123,6 +123,21 @@ ImageHeader pnmHeader(std::span<const std::uint8_t> b, const std::string& what) 
   return {static_cast<int>(vals[0]), static_cast<int>(vals[1]), "pnm"};
 }
 
+// Walks a PNG's chunk list up to IEND. A truncated file is refused here with a clear message rather than handed to
+// libpng, whose default error handler (used by OpenCV 4.6) also prints its own "libpng error" line to stderr.
+void checkPngChunks(std::span<const std::uint8_t> b, const std::string& what) {
+  std::size_t i = 8;
+  while (i + 12 <= b.size()) {
+    const std::uint64_t len = be32(&b[i]);
+    const bool iend = std::equal(b.begin() + static_cast<std::ptrdiff_t>(i) + 4,
+                                 b.begin() + static_cast<std::ptrdiff_t>(i) + 8, "IEND");
+    if (i + 12 + len > b.size()) break;
+    if (iend) return;
+    i += 12 + len;
+  }
+  dataError(what, "cannot decode png image (truncated file)");
+}
+
 cv::Mat decodeChecked(std::span<const std::uint8_t> bytes, const std::string& what, int flags) {
   const ImageHeader h = readImageHeader(bytes, what);
   if (h.width <= 0 || h.height <= 0) dataError(what, "image has no pixels");
@@ -130,6 +145,7 @@ cv::Mat decodeChecked(std::span<const std::uint8_t> bytes, const std::string& wh
   if (px > kMaxPhotoPixels)
     dataError(what, std::to_string(h.width) + "x" + std::to_string(h.height) + " image is larger than the " +
                         std::to_string(kMaxPhotoPixels / 1000000) + " megapixel limit");
+  if (h.format == "png") checkPngChunks(bytes, what);
   cv::Mat m;
   try {
     const cv::Mat buf(1, static_cast<int>(bytes.size()), CV_8U, const_cast<std::uint8_t*>(bytes.data()));
