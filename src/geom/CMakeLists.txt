@@ -4,6 +4,17 @@ add_library(fish_geom STATIC
   part.cpp
   strokes.cpp
   contour.cpp
-  project.cpp)
+  project.cpp
+  spline.cpp
+  mesh.cpp
+  fish_model.cpp
+  model_builder.cpp
+  loft.cpp
+  fin_mesh.cpp
+  section_edit.cpp)
 target_include_directories(fish_geom PUBLIC ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(fish_geom PUBLIC glm::glm PRIVATE fish_warnings)
+# OpenMesh stays inside loft.cpp (no public header includes it). Its headers are included as SYSTEM so its known
+# -Wmaybe-uninitialized warnings (third-party) do not drown ours.
+get_target_property(FISH_OPENMESH_INCLUDES OpenMeshCore INTERFACE_INCLUDE_DIRECTORIES)
+target_include_directories(fish_geom SYSTEM PRIVATE ${FISH_OPENMESH_INCLUDES})
+target_link_libraries(fish_geom PUBLIC glm::glm PRIVATE OpenMeshCore fish_warnings)

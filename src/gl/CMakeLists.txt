@@ -2,7 +2,11 @@
 # Must not see ImGui or OpenCV.
 fish_embed_files(fish_shaders NAME fish::gl::embeddedShader FILES
   ${PROJECT_SOURCE_DIR}/shaders/canvas.vert
-  ${PROJECT_SOURCE_DIR}/shaders/canvas.frag)
+  ${PROJECT_SOURCE_DIR}/shaders/canvas.frag
+  ${PROJECT_SOURCE_DIR}/shaders/model.vert
+  ${PROJECT_SOURCE_DIR}/shaders/model.frag
+  ${PROJECT_SOURCE_DIR}/shaders/silhouette.frag
+  ${PROJECT_SOURCE_DIR}/shaders/lines.frag)
 
 add_library(fish_gl STATIC
   egl_context.cpp
@@ -11,7 +15,10 @@ add_library(fish_gl STATIC
   render_target.cpp
   shaders.cpp
   workarounds.cpp
-  canvas_renderer.cpp)
+  canvas_renderer.cpp
+  camera.cpp
+  model_renderer.cpp
+  model_scene.cpp)
 target_include_directories(fish_gl PUBLIC ${PROJECT_SOURCE_DIR}/src)
 # glfw is public: GlfwWindow::handle() hands out the GLFWwindow* (e.g. to ImGui's GLFW backend).
 target_link_libraries(fish_gl

@@ -13,6 +13,7 @@
 #include "io/atomic_file.h"
 #include "io/base64.h"
 #include "io/file_util.h"
+#include "io/json_util.h"
 #include "io/sha256.h"
 #include "seg/image_io.h"
 
@@ -22,6 +23,9 @@ namespace {
 
 using json = nlohmann::json;
 using Bytes = std::vector<std::uint8_t>;
+using detail::quote;
+using detail::sanitizeLine;
+using detail::stripJsonId;
 
 constexpr std::string_view k_format = "fishmodel-project";
 constexpr std::uint64_t k_maxProjectBytes = std::uint64_t{1} << 30;  // 1 GiB
@@ -44,22 +48,6 @@ std::optional<StrokeKind> parseStrokeKind(std::string_view s) {
   for (StrokeKind k : {StrokeKind::Foreground, StrokeKind::Background, StrokeKind::Erase})
     if (strokeKindName(k) == s) return k;
   return std::nullopt;
-}
-
-// A value from the file, quoted for a one-line message: JSON-escaped (so control characters cannot break the line)
-// and cut short (a megabyte-long key must not become a megabyte-long message).
-std::string quote(std::string_view s) {
-  constexpr std::size_t k_max = 40;
-  std::string cut(s.substr(0, k_max));
-  std::string q = json(cut).dump(-1, ' ', false, json::error_handler_t::replace);
-  if (s.size() > k_max) q.insert(q.size() - 1, "...");
-  return q;
-}
-
-std::string sanitizeLine(std::string s) {
-  for (char& c : s)
-    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = ' ';
-  return s;
 }
 
 std::string sizeText(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
@@ -426,120 +414,14 @@ class ProjectReader {
   }
 };
 
-// nlohmann's messages start with "[json.exception.parse_error.101] "; the id means nothing to a user.
-std::string stripJsonId(const char* what) {
-  std::string s = what;
-  if (!s.empty() && s[0] == '[') {
-    std::size_t close = s.find("] ");
-    if (close != std::string::npos) s.erase(0, close + 2);
-  }
-  return sanitizeLine(s);
-}
-
-// Builds the DOM like json::parse, but also tracks where in the document the parser is, so that a syntax error
-// (or a number too large for a double, which nlohmann reports as a parse error) says which value it is in:
-// "not valid JSON at parts.body.strokes[0].radius: number overflow parsing '1e999'". Iterative, like nlohmann's
-// own parser, so deep nesting cannot overflow the stack.
-class TrackingParser final : public nlohmann::json_sax<json> {
- public:
-  explicit TrackingParser(json& root) : m_root(root) {}
-
-  bool null() override { return value(nullptr); }
-  bool boolean(bool v) override { return value(v); }
-  bool number_integer(number_integer_t v) override { return value(v); }
-  bool number_unsigned(number_unsigned_t v) override { return value(v); }
-  bool number_float(number_float_t v, const string_t&) override { return value(v); }
-  bool string(string_t& v) override { return value(std::move(v)); }
-  bool binary(binary_t& v) override { return value(json::binary(std::move(v))); }
-  bool start_object(std::size_t) override { return open(json::value_t::object, false); }
-  bool key(string_t& k) override {
-    m_frames.back().key = k;
-    m_member = &(*m_stack.back())[k];
-    return true;
-  }
-  bool end_object() override { return close(); }
-  bool start_array(std::size_t) override { return open(json::value_t::array, true); }
-  bool end_array() override { return close(); }
-  bool parse_error(std::size_t, const std::string&, const json::exception& ex) override {
-    m_error = stripJsonId(ex.what());
-    m_where = path();
-    return false;
-  }
-
-  const std::string& error() const { return m_error; }
-  const std::string& where() const { return m_where; }
-
- private:
-  struct Frame {
-    bool array = false;
-    std::size_t count = 0;  // elements added so far (arrays)
-    std::string key;        // last key read (objects)
-  };
-
-  json& m_root;
-  std::vector<json*> m_stack;
-  std::vector<Frame> m_frames;
-  json* m_member = nullptr;
-  std::string m_error, m_where;
-
-  template <class V>
-  json* add(V&& v) {
-    if (m_stack.empty()) {
-      m_root = json(std::forward<V>(v));
-      return &m_root;
-    }
-    json* top = m_stack.back();
-    if (top->is_array()) {
-      top->emplace_back(std::forward<V>(v));
-      ++m_frames.back().count;
-      return &top->back();
-    }
-    *m_member = json(std::forward<V>(v));
-    return m_member;
-  }
-  template <class V>
-  bool value(V&& v) {
-    add(std::forward<V>(v));
-    return true;
-  }
-  bool open(json::value_t t, bool array) {
-    m_stack.push_back(add(t));
-    m_frames.push_back({array, 0, {}});
-    return true;
-  }
-  bool close() {
-    m_stack.pop_back();
-    m_frames.pop_back();
-    return true;
-  }
-
-  // Path of the value being parsed. In an enclosing array the current element is the last one added; in the
-  // innermost array it is the one not yet added.
-  std::string path() const {
-    std::string p;
-    for (std::size_t i = 0; i < m_frames.size(); ++i) {
-      const Frame& f = m_frames[i];
-      if (f.array) {
-        std::size_t index = i + 1 < m_frames.size() ? f.count - 1 : f.count;
-        p += "[" + std::to_string(index) + "]";
-      } else if (!f.key.empty()) {
-        std::string k = f.key.size() > 40 ? f.key.substr(0, 40) + "..." : f.key;
-        p += (p.empty() ? "" : ".") + sanitizeLine(k);
-      }
-      if (p.size() > 200) return p.substr(0, 200) + "...";
-    }
-    return p;
-  }
-};
-
 }  // namespace
 
 Project parseProject(const std::string& text, const std::string& what) {
   json root;
-  TrackingParser parser(root);
-  if (!json::sax_parse(text, &parser, json::input_format_t::json, /*strict=*/true, /*ignore_comments=*/false))
+  detail::JsonParseError error;
+  if (!detail::parseJsonTracked(text, root, error))
     throw Error(ExitCode::DataErr, sanitizeLine(what) + ": not valid JSON" +
-                                       (parser.where().empty() ? "" : " at " + parser.where()) + ": " + parser.error());
+                                       (error.where.empty() ? "" : " at " + error.where) + ": " + error.message);
   try {
     return ProjectReader(what).read(root);
   } catch (const Error&) {

@@ -2,3 +2,12 @@ fish_add_gtest(geom_tests
   SOURCES contour_test.cpp strokes_test.cpp
   LIBS fish_geom
   LABELS unit)
+
+fish_add_gtest(model_tests
+  SOURCES spline_test.cpp model_test.cpp dataset_model_test.cpp
+  LIBS fish_geom fish_seg
+  LABELS unit)
+
+add_executable(model_bench model_bench.cpp)
+target_link_libraries(model_bench PRIVATE fish_geom fish_seg benchmark::benchmark fish_warnings)
+target_compile_definitions(model_bench PRIVATE FISH_DATA_DIR="${FISH_DATA_DIR}")

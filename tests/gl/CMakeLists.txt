@@ -19,3 +19,16 @@ fish_embed_files(gl_embed_test_files NAME fish::gl::test::embeddedTestFile FILES
   ${CMAKE_CURRENT_SOURCE_DIR}/embed_data/tricky.txt
   ${CMAKE_CURRENT_SOURCE_DIR}/embed_data/empty.txt)
 fish_add_gtest(gl_embed_files_test SOURCES embed_files_test.cpp LIBS gl_embed_test_files LABELS gl)
+
+# The 3D model renderer: camera math (no context), then silhouettes against a CPU rasterizer, the photo-frame pixel
+# mapping, shading, uploads and state restoration on synthetic meshes.
+fish_add_gtest(gl_camera_test SOURCES camera_test.cpp LIBS fish_gl LABELS gl)
+fish_add_gtest(gl_model_renderer_test SOURCES model_renderer_test.cpp LIBS fish_gl LABELS gl)
+# Golden images of the textured sample model (tests/gl/golden/*.png; FISH_UPDATE_GOLDEN=1 rewrites them, see the
+# source). Builds the sample model through segmentation and geom, hence fish_seg and fish_io.
+fish_add_gtest(gl_model_golden_test SOURCES model_golden_test.cpp LIBS fish_gl fish_seg fish_io LABELS gl)
+
+# Render timings of the sample model (prints; asserts nothing).
+add_executable(render_bench render_bench.cpp)
+target_link_libraries(render_bench PRIVATE fish_gl fish_seg benchmark::benchmark fish_warnings)
+target_compile_definitions(render_bench PRIVATE FISH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -7,3 +7,27 @@ fish_add_gtest(io_project_file_test SOURCES project_file_test.cpp
   LIBS fish_io fish_seg fish_geom nlohmann_json::nlohmann_json LABELS io)
 fish_add_gtest(io_segmentation_outputs_test SOURCES segmentation_outputs_test.cpp
   LIBS fish_io fish_seg fish_geom nlohmann_json::nlohmann_json LABELS io)
+
+# Model files (.glb): round trips, the bad-file catalogue, atomic saves.
+fish_add_gtest(model_file_tests SOURCES model_file_test.cpp
+  LIBS fish_io fish_geom fish_seg nlohmann_json::nlohmann_json LABELS io)
+
+# The Khronos glTF validator on the files we write: model_glb_sample writes them into the build tree, then
+# gltf_validate.mjs (node, with the gltf-validator version pinned in package.json/package-lock.json) must report 0
+# errors. Needs `npm ci --prefix tests/io` once (tools/setup.sh). Fails, never skips, when node or the package is
+# missing: CI must not pass without having validated.
+add_executable(model_glb_sample model_glb_sample.cpp)
+target_link_libraries(model_glb_sample PRIVATE fish_io fish_geom fish_seg fish_warnings)
+set(FISH_GLB_SAMPLE_DIR "${CMAKE_CURRENT_BINARY_DIR}/glb_samples")
+add_test(NAME io_model_glb_samples COMMAND model_glb_sample "${FISH_GLB_SAMPLE_DIR}")
+set_tests_properties(io_model_glb_samples PROPERTIES LABELS io FIXTURES_SETUP io_glb_samples)
+find_program(FISH_NODE_EXECUTABLE node)
+if(FISH_NODE_EXECUTABLE)
+  add_test(NAME io_model_gltf_validator
+    COMMAND "${FISH_NODE_EXECUTABLE}" "${CMAKE_CURRENT_SOURCE_DIR}/gltf_validate.mjs"
+      "${FISH_GLB_SAMPLE_DIR}/synthetic_fish.glb" "${FISH_GLB_SAMPLE_DIR}/no_fins.glb")
+else()
+  add_test(NAME io_model_gltf_validator
+    COMMAND sh -c "echo 'node (Node.js) not found: install nodejs and run npm ci --prefix tests/io' >&2; exit 1")
+endif()
+set_tests_properties(io_model_gltf_validator PROPERTIES LABELS "io;node" FIXTURES_REQUIRED io_glb_samples)

@@ -1,0 +1,23 @@
+#pragma once
+// Headless subcommands of the fishmodel executable. Each returns the process exit status: 0 on success,
+// 64 for usage errors, and the fish::ExitCode of any other failure (message already printed to stderr).
+#include <span>
+#include <string>
+#include <string_view>
+
+namespace fish::cli {
+
+// `fishmodel segment PHOTO --part NAME=SCRIBBLE.png [...] -o OUTDIR [--iterations N]`
+int runSegment(std::span<const std::string_view> args);
+extern const char* const k_segmentUsage;
+
+// `fishmodel build PHOTO --part NAME=SCRIBBLE.png [...] -o MODEL.glb [--sections K] [--section-points M]
+//  [--spline-points N]`: segmentation as `segment`, then fish::buildModel, saved with io::saveModel (cli_model.cpp).
+int runBuild(std::span<const std::string_view> args);
+extern const char* const k_buildUsage;
+
+// `fishmodel render MODEL.glb -o OUT.png [--silhouette] [--body-only] [--size WxH] [--view side|front|top|three-quarter]`
+int runRender(std::span<const std::string_view> args);
+extern const char* const k_renderUsage;
+
+}  // namespace fish::cli

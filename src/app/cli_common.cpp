@@ -1,0 +1,97 @@
+#include "cli_common.h"
+
+#include <set>
+
+#include "geom/error.h"
+#include "seg/grabcut.h"
+#include "seg/image_io.h"
+
+namespace fish::cli {
+
+namespace fs = std::filesystem;
+
+void usage(const std::string& msg) { throw Error(ExitCode::Usage, msg); }
+
+std::optional<int> parseInt(std::string_view s) {
+  if (s.empty() || s.size() > 9) return std::nullopt;
+  int v = 0;
+  for (char c : s) {
+    if (c < '0' || c > '9') return std::nullopt;
+    v = v * 10 + (c - '0');
+  }
+  return v;
+}
+
+double since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+bool parseSegmentationArg(std::span<const std::string_view> args, std::size_t& i, SegmentationArgs& a) {
+  const std::string_view arg = args[i];
+  auto value = [&]() -> std::string_view {
+    if (i + 1 >= args.size()) usage(std::string(arg) + " needs a value");
+    return args[++i];
+  };
+  if (arg == "--part") {
+    const std::string_view v = value();
+    const std::size_t eq = v.find('=');
+    if (eq == std::string_view::npos || eq == 0 || eq + 1 == v.size())
+      usage("--part takes NAME=SCRIBBLE.png, got '" + std::string(v) + "'");
+    const std::string name(v.substr(0, eq));
+    const std::optional<Part> p = parsePart(name);
+    if (!p) usage("unknown part '" + name + "' (use body, dorsal, adipose, caudal, anal, pelvic or pectoral)");
+    for (const PartArg& seen : a.parts)
+      if (seen.part == *p) usage("part '" + name + "' given twice");
+    a.parts.push_back({*p, fs::path(std::string(v.substr(eq + 1)))});
+    return true;
+  }
+  if (arg == "--iterations") {
+    const std::string_view v = value();
+    const std::optional<int> n = parseInt(v);
+    if (!n || *n < 1 || *n > 100) usage("--iterations must be an integer from 1 to 100, got '" + std::string(v) + "'");
+    a.iterations = *n;
+    return true;
+  }
+  if (arg.starts_with("-") && arg != "-") return false;
+  if (!a.photo.empty()) usage("unexpected argument '" + std::string(arg) + "'");
+  a.photo = fs::path(std::string(arg));
+  return true;
+}
+
+void checkSegmentationArgs(const SegmentationArgs& a) {
+  if (a.photo.empty()) usage("missing PHOTO");
+  if (a.parts.empty()) usage("at least one --part NAME=SCRIBBLE.png is needed");
+}
+
+Project loadSegmentationInput(const SegmentationArgs& a) {
+  Project project;
+  project.photoPath = a.photo.string();
+  project.photo = seg::loadPhoto(a.photo);
+  project.segmentation.iterations = a.iterations;
+  for (const PartArg& p : a.parts) {
+    LabelMap labels = seg::loadScribble(p.scribble, project.photo.width, project.photo.height);
+    if (labels.count(Label::Foreground) == 0)
+      throw Error(ExitCode::DataErr, p.scribble.string() + ": scribble for " + std::string(partName(p.part)) +
+                                         " has no foreground (red) pixels");
+    project.part(p.part).baseLabels = std::move(labels);
+  }
+  return project;
+}
+
+nlohmann::json segmentParts(Project& project, const SegmentationArgs& a) {
+  seg::GrabCutOptions opt;
+  opt.iterations = a.iterations;
+  nlohmann::json parts = nlohmann::json::array();
+  for (const PartArg& p : a.parts) {
+    const auto tp = std::chrono::steady_clock::now();
+    seg::segmentProjectPart(project, p.part, opt);
+    const PartState& s = project.part(p.part);
+    parts.push_back({{"name", std::string(partName(p.part))},
+                     {"area_px", s.mask.area()},
+                     {"contour_points", s.contour.size()},
+                     {"seconds", since(tp)}});
+  }
+  return parts;
+}
+
+}  // namespace fish::cli

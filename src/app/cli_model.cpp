@@ -1,0 +1,299 @@
+// `fishmodel build` (photo + scribbles -> segmented project -> FishModel -> .glb) and `fishmodel render` (.glb ->
+// PNG through gl::ModelRenderer on a headless EGL context).
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <iostream>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "cli.h"
+#include "cli_common.h"
+#include "geom/error.h"
+#include "geom/model_builder.h"
+#include "gl/context.h"
+#include "gl/gl.h"
+#include "gl/objects.h"
+#include "gl/model_renderer.h"
+#include "gl/render_target.h"
+#include "io/atomic_file.h"
+#include "io/model_file.h"
+#include "seg/image_io.h"
+
+namespace fish::cli {
+
+namespace fs = std::filesystem;
+
+const char* const k_buildUsage =
+    "usage: fishmodel build PHOTO --part NAME=SCRIBBLE.png [--part NAME=SCRIBBLE.png ...] -o MODEL.glb\n"
+    "                       [--sections K] [--section-points M] [--spline-points N] [--fin-spline-points N]\n"
+    "                       [--section-samples S] [--iterations N]\n"
+    "\n"
+    "Segments the parts as `fishmodel segment` does (same --part rules), then builds the 3D model: least-squares\n"
+    "closed B-splines through the part outlines, K elliptical cross-sections along the body axis, a lofted body\n"
+    "and flat textured fins; saves it as glTF 2.0 binary with every editable parameter (reopen with\n"
+    "`fishmodel edit MODEL.glb`).\n"
+    "\n"
+    "  -o MODEL.glb            written atomically; an existing file is untouched on any failure\n"
+    "  --sections K            cross-sections along the body, 2..400 (default 40)\n"
+    "  --section-points M      control points per cross-section spline, 4..64 (default 8)\n"
+    "  --spline-points N       control points of the body outline spline, 8..256 (default 32)\n"
+    "  --fin-spline-points N   control points of each fin outline spline, 6..128 (default 16)\n"
+    "  --section-samples S     samples per cross-section in the loft, 8..256 (default 32)\n"
+    "  --iterations N          GrabCut iterations per part, 1..100 (default 5)\n"
+    "\n"
+    "Prints {\"vertices\",\"triangles\",\"parts\":[names],\"spline_fit\":{\"mean\",\"max\",\n"
+    "\"fins\":{NAME:{\"mean\",\"max\"}}},\"body\":{\"vertices\",\"triangles\"},\"seconds\"} on stdout: counts over\n"
+    "the body and all fin meshes (twins included), spline fit errors in photo pixels (the body's at the top level).\n";
+
+const char* const k_renderUsage =
+    "usage: fishmodel render MODEL.glb -o OUT.png [--silhouette] [--body-only] [--size WxH]\n"
+    "                        [--view side|front|top|three-quarter]\n"
+    "\n"
+    "Renders a model with the project's renderer on a headless EGL context (no display needed).\n"
+    "\n"
+    "  -o OUT.png        written atomically: RGBA (transparent background), or with --silhouette 8-bit grey\n"
+    "                    (255 inside, 0 outside, no antialiasing)\n"
+    "  --silhouette      binary coverage; fins cut by their masks\n"
+    "  --body-only       leave the fins out\n"
+    "  --view V          side (default): orthographic in the frame of the photo the model was built from, so a\n"
+    "                    side-view silhouette lands pixel for pixel on the photo's masks; front: from the snout\n"
+    "                    along the body axis; top: from above; three-quarter: perspective, from the front-side above\n"
+    "  --size WxH        output size, 1..16384 each, at most 50 megapixels (default: the photo's); side view: the\n"
+    "                    photo frame stretched to it (non-uniformly if need be), other views: the model fitted in it\n"
+    "\n"
+    "Prints {\"width\",\"height\",\"view\",\"silhouette\",\"body_only\",\"covered_px\",\"seconds\"} on stdout\n"
+    "(covered_px: pixels inside the silhouette, or not background, of the written image).\n";
+
+namespace {
+
+constexpr int kMaxRenderSize = 16384;
+
+bool wantsHelp(std::span<const std::string_view> args) {
+  for (std::string_view a : args)
+    if (a == "--help" || a == "-h") return true;
+  return false;
+}
+
+int intOption(std::string_view option, std::string_view v) {
+  const std::optional<int> n = parseInt(v);
+  if (!n) usage(std::string(option) + " must be a non-negative integer, got '" + std::string(v) + "'");
+  return *n;
+}
+
+// Refuses an output file that cannot be written, before any work: its folder must exist and be writable, and the
+// path must not be a folder. (writeFileAtomic checks again; this only makes a bad -o fail fast.)
+void checkOutputFile(const fs::path& out) {
+  std::error_code ec;
+  if (fs::is_directory(out, ec)) throw Error(ExitCode::CantCreate, out.string() + ": is a folder");
+  fs::path dir = fs::absolute(out, ec).parent_path();
+  if (!fs::is_directory(dir, ec))
+    throw Error(ExitCode::CantCreate, out.string() + ": folder " + dir.string() + " does not exist");
+  if (::access(dir.c_str(), W_OK) != 0)
+    throw Error(ExitCode::CantCreate, out.string() + ": folder " + dir.string() + " is not writable");
+}
+
+// ---- build ----
+
+struct BuildArgs {
+  SegmentationArgs input;
+  fs::path out;
+  ModelParams params;
+};
+
+BuildArgs parseBuild(std::span<const std::string_view> args) {
+  BuildArgs a;
+  bool haveOut = false;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string_view arg = args[i];
+    auto value = [&]() -> std::string_view {
+      if (i + 1 >= args.size()) usage(std::string(arg) + " needs a value");
+      return args[++i];
+    };
+    if (arg == "-o" || arg == "--output") {
+      a.out = fs::path(std::string(value()));
+      haveOut = true;
+    } else if (arg == "--sections") {
+      a.params.sections = intOption(arg, value());
+    } else if (arg == "--section-points") {
+      a.params.sectionPoints = intOption(arg, value());
+    } else if (arg == "--spline-points") {
+      a.params.bodySplinePoints = intOption(arg, value());
+    } else if (arg == "--fin-spline-points") {
+      a.params.finSplinePoints = intOption(arg, value());
+    } else if (arg == "--section-samples") {
+      a.params.sectionSamples = intOption(arg, value());
+    } else if (!parseSegmentationArg(args, i, a.input)) {
+      usage("unknown option '" + std::string(arg) + "'");
+    }
+  }
+  checkSegmentationArgs(a.input);
+  if (!haveOut || a.out.empty()) usage("missing -o MODEL.glb");
+  checkParams(a.params);  // Usage, naming the parameter out of range
+  return a;
+}
+
+// ---- render ----
+
+struct RenderArgs {
+  fs::path model;
+  fs::path out;
+  bool silhouette = false;
+  bool bodyOnly = false;
+  std::optional<glm::ivec2> size;
+  std::string viewName = "side";
+};
+
+glm::ivec2 parseSize(std::string_view v) {
+  const std::size_t x = v.find('x');
+  std::optional<int> w, h;
+  if (x != std::string_view::npos) {
+    w = parseInt(v.substr(0, x));
+    h = parseInt(v.substr(x + 1));
+  }
+  if (!w || !h || *w < 1 || *h < 1 || *w > kMaxRenderSize || *h > kMaxRenderSize)
+    usage("--size takes WxH with W and H from 1 to " + std::to_string(kMaxRenderSize) + ", got '" + std::string(v) +
+          "'");
+  if (std::uint64_t(*w) * std::uint64_t(*h) > seg::kMaxPhotoPixels)
+    usage("--size " + std::string(v) + " is over " + std::to_string(seg::kMaxPhotoPixels / 1000000) + " megapixels");
+  return {*w, *h};
+}
+
+RenderArgs parseRender(std::span<const std::string_view> args) {
+  RenderArgs a;
+  bool haveOut = false;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string_view arg = args[i];
+    auto value = [&]() -> std::string_view {
+      if (i + 1 >= args.size()) usage(std::string(arg) + " needs a value");
+      return args[++i];
+    };
+    if (arg == "-o" || arg == "--output") {
+      a.out = fs::path(std::string(value()));
+      haveOut = true;
+    } else if (arg == "--silhouette") {
+      a.silhouette = true;
+    } else if (arg == "--body-only") {
+      a.bodyOnly = true;
+    } else if (arg == "--size") {
+      a.size = parseSize(value());
+    } else if (arg == "--view") {
+      const std::string_view v = value();
+      if (v != "side" && v != "front" && v != "top" && v != "three-quarter")
+        usage("unknown view '" + std::string(v) + "' (use side, front, top or three-quarter)");
+      a.viewName = std::string(v);
+    } else if (arg.starts_with("-") && arg != "-") {
+      usage("unknown option '" + std::string(arg) + "'");
+    } else if (a.model.empty()) {
+      a.model = fs::path(std::string(arg));
+    } else {
+      usage("unexpected argument '" + std::string(arg) + "'");
+    }
+  }
+  if (a.model.empty()) usage("missing MODEL.glb");
+  if (!haveOut || a.out.empty()) usage("missing -o OUT.png");
+  return a;
+}
+
+}  // namespace
+
+int runBuild(std::span<const std::string_view> args) {
+  if (wantsHelp(args)) {
+    std::cout << k_buildUsage;
+    return 0;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  const BuildArgs a = parseBuild(args);
+  checkOutputFile(a.out);
+
+  Project project = loadSegmentationInput(a.input);
+  segmentParts(project, a.input);
+  const FishModel model = buildModel(project, a.params);
+  const MeshData body = bodyMesh(model);
+  const std::vector<FinMesh> fins = finMeshes(model);
+  io::saveModel(model, body, fins, a.out);
+
+  std::size_t vertices = body.positions.size(), triangles = body.triangleCount();
+  for (const FinMesh& f : fins) {
+    vertices += f.mesh.positions.size();
+    triangles += f.mesh.triangleCount();
+  }
+  nlohmann::json names = nlohmann::json::array();
+  for (const PartArg& p : a.input.parts) names.push_back(std::string(partName(p.part)));
+  nlohmann::json finFits = nlohmann::json::object();
+  for (const FinModel& f : model.fins)
+    finFits[std::string(partName(f.kind))] = {{"mean", f.fitMeanError}, {"max", f.fitMaxError}};
+  const nlohmann::json out = {
+      {"vertices", vertices},
+      {"triangles", triangles},
+      {"parts", names},
+      {"spline_fit", {{"mean", model.fitMeanError}, {"max", model.fitMaxError}, {"fins", finFits}}},
+      {"body", {{"vertices", body.positions.size()}, {"triangles", body.triangleCount()}}},
+      {"seconds", since(t0)}};
+  std::cout << out.dump() << std::endl;
+  return 0;
+}
+
+int runRender(std::span<const std::string_view> args) {
+  if (wantsHelp(args)) {
+    std::cout << k_renderUsage;
+    return 0;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  const RenderArgs a = parseRender(args);
+  checkOutputFile(a.out);
+  const FishModel model = io::loadModel(a.model);
+
+  std::unique_ptr<gl::Context> context;
+  try {
+    context = gl::createHeadlessContext();
+  } catch (const Error& e) {
+    throw Error(ExitCode::Unavailable, std::string("no headless OpenGL 4.5 context: ") + e.what());
+  }
+
+  const glm::ivec2 photo(model.photoWidth, model.photoHeight);
+  const glm::ivec2 size = a.size.value_or(photo);
+  std::vector<std::uint8_t> png;
+  std::size_t covered = 0;
+  {
+    gl::ModelRenderer renderer;
+    renderer.setModel(model);
+    gl::ViewParams view = gl::ViewParams::photoFrame();
+    if (a.viewName != "side") {
+      const gl::ViewPreset preset = a.viewName == "front" ? gl::ViewPreset::Front
+                                    : a.viewName == "top" ? gl::ViewPreset::Top
+                                                          : gl::ViewPreset::ThreeQuarter;
+      view = renderer.presetView(preset, size, preset == gl::ViewPreset::ThreeQuarter);
+    }
+    gl::RenderStyle style;
+    style.silhouette = a.silhouette;
+    style.bodyOnly = a.bodyOnly;
+    style.background = {0.0f, 0.0f, 0.0f, 0.0f};
+    gl::RenderTarget target = gl::RenderTarget::create(size);
+    renderer.render(target, view, style);
+    // An out-of-memory or other GL failure must not be written out as a picture.
+    if (const GLenum e = glGetError(); e != GL_NO_ERROR)
+      throw Error(ExitCode::Software, "rendering failed: " + gl::glEnumName(e));
+    if (a.silhouette) {
+      const Mask mask = gl::readSilhouette(target);
+      covered = mask.area();
+      png = seg::encodePng(mask);
+    } else {
+      const Image image = target.readRgba();  // top row first (ModelRenderer stores it so)
+      for (int i = 0; i < image.width * image.height; ++i) covered += image.pixels[std::size_t(i) * 4 + 3] != 0;
+      png = seg::encodePng(image);
+    }
+  }
+  io::writeFileAtomic(a.out, png);
+  const nlohmann::json out = {{"width", size.x},         {"height", size.y},         {"view", a.viewName},
+                              {"silhouette", a.silhouette}, {"body_only", a.bodyOnly}, {"covered_px", covered},
+                              {"seconds", since(t0)}};
+  std::cout << out.dump() << std::endl;
+  return 0;
+}
+
+}  // namespace fish::cli

@@ -1,0 +1,131 @@
+#pragma once
+// The editor's one Document: a fish::Project (everything that is saved), the file it belongs to, the view/tool
+// settings panels draw from, and a linear undo history of Commands. The project changes only through execute(),
+// undo() and redo(); every change bumps revision counters so views re-derive data (textures, part maps) only
+// when their inputs changed, never every frame.
+//
+// No GL, no ImGui here: tests drive a Document directly.
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <deque>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "editor/command.h"
+#include "editor/commands.h"
+#include "geom/project.h"
+
+namespace fish::editor {
+
+// What the left mouse button paints. The right button always paints background.
+enum class Tool : std::uint8_t { Foreground, Background, Eraser };
+
+// Non-undoable editor state (not saved in the project file).
+struct EditorSettings {
+  Part currentPart = Part::Body;
+  Tool tool = Tool::Foreground;
+  float brushRadius = 4.0f;      // photo pixels, kMinBrushRadius..kMaxBrushRadius
+  float overlayOpacity = 0.45f;  // part mask tint, 0..1
+  bool showMasks = true;
+  bool showStrokes = true;
+  bool showContours = true;
+};
+inline constexpr float kMinBrushRadius = 0.5f;
+inline constexpr float kMaxBrushRadius = 60.0f;
+
+inline constexpr std::size_t kDefaultHistoryBytes = 512u << 20;  // 512 MiB of undo/redo data
+
+class Document {
+ public:
+  // historyBudgetBytes bounds the memory held by undo + redo commands: the oldest undo steps are dropped when it is
+  // exceeded. The most recent command is always kept, even when it alone is larger than the budget.
+  explicit Document(std::size_t historyBudgetBytes = kDefaultHistoryBytes);
+  Document(Document&&);
+  Document& operator=(Document&&);
+  ~Document();
+
+  const Project& project() const { return m_state.project; }
+  // The project file (*.fishproj) Save writes to; empty for a photo that was never saved as a project.
+  const std::filesystem::path& filePath() const { return m_state.filePath; }
+  bool hasPhoto() const { return !m_state.project.photo.empty(); }
+  // True when the project differs from what was last opened from or saved to filePath().
+  bool modified() const { return currentId() != m_savedId; }
+
+  EditorSettings settings;
+
+  // --- history
+  // Applies `command` and pushes it on the undo stack; clears the redo stack.
+  void execute(std::unique_ptr<Command> command);
+  bool canUndo() const { return !m_undo.empty(); }
+  bool canRedo() const { return !m_redo.empty(); }
+  bool undo();  // false when there is nothing to undo
+  bool redo();
+  std::string undoLabel() const;  // "" when none
+  std::string redoLabel() const;
+  std::size_t undoCount() const { return m_undo.size(); }
+  std::size_t redoCount() const { return m_redo.size(); }
+  std::size_t historyBytes() const { return m_historyBytes; }
+  std::size_t historyBudget() const { return m_historyBudget; }
+
+  // --- revisions: each counter grows when the matching data changed (by execute, undo or redo)
+  std::uint64_t revision() const { return m_revision; }  // any change to the project
+  std::uint64_t photoRevision() const { return m_photoRevision; }
+  std::uint64_t labelsRevision(Part p) const { return m_labelsRevision[partIndex(p)]; }
+  std::uint64_t masksRevision() const { return m_masksRevision; }
+
+  // --- edits (each is one command; the *File ones throw fish::Error and leave the document unchanged on failure)
+  // Adds a stroke to part p. Ignored (returns false) without a photo or for a stroke with no finite point or a
+  // radius <= 0.
+  bool addStroke(Part p, Stroke stroke);
+  // Removes the part's marks (imported raster and strokes). Returns false when it had none.
+  bool clearMarks(Part p);
+  // Replaces the part's marks with an imported scribble PNG (seg::loadScribble; must have the photo's size).
+  void importScribbleFile(Part p, const std::filesystem::path& path);
+  // Writes the part's current labels as a scribble PNG (atomically).
+  void exportScribbleFile(Part p, const std::filesystem::path& path) const;
+  // Stores segmentation results as one undo step. Throws fish::Error(Software) on a result of the wrong size.
+  void setSegmentation(std::vector<SegmentationResult> results, std::string label);
+  // GrabCut iterations, clamped to 1..100; returns false when unchanged.
+  bool setIterations(int iterations);
+  // Replaces the project with a new one on the photo at `path` (any format seg::loadPhoto reads). Undoable.
+  void openPhotoFile(const std::filesystem::path& path);
+  // Replaces the project with the one in `path` (io::loadProject). Undoable; the document is then unmodified.
+  void openProjectFile(const std::filesystem::path& path);
+  // Opens `path` as a project when it ends in .fishproj, as a photo otherwise.
+  void openFile(const std::filesystem::path& path);
+  // Saves the project to `path` (io::saveProject, atomic) and makes it the document's file.
+  void saveProjectFile(const std::filesystem::path& path);
+
+  // Display name for the title bar: the project or photo file name, "untitled" otherwise.
+  std::string displayName() const;
+
+ private:
+  struct Entry {
+    std::unique_ptr<Command> command;
+    std::uint64_t id = 0;     // unique, increasing; identifies the state after this command
+    std::size_t bytes = 0;    // command->byteSize() when last measured
+  };
+  std::uint64_t currentId() const { return m_undo.empty() ? m_baseId : m_undo.back().id; }
+  void bump(const Changes& c);
+  void measure(Entry& e);
+  void enforceBudget();
+
+  EditableState m_state;
+  std::deque<Entry> m_undo;  // oldest first
+  std::vector<Entry> m_redo; // next redo last
+  std::uint64_t m_nextId = 1;
+  std::uint64_t m_baseId = 0;   // id of the state below the oldest undo entry
+  std::uint64_t m_savedId = 0;  // id of the state last opened or saved
+  std::size_t m_historyBudget;
+  std::size_t m_historyBytes = 0;
+
+  std::uint64_t m_revision = 0;
+  std::uint64_t m_photoRevision = 0;
+  std::array<std::uint64_t, kPartCount> m_labelsRevision{};
+  std::uint64_t m_masksRevision = 0;
+};
+
+}  // namespace fish::editor

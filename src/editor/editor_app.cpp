@@ -1,0 +1,504 @@
+#include "editor/editor_app.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <exception>
+#include <utility>
+
+#define GLFW_INCLUDE_NONE
+#include <GLFW/glfw3.h>
+#include <backends/imgui_impl_glfw.h>
+#include <backends/imgui_impl_opengl3.h>
+#include <imgui.h>
+
+#include "geom/error.h"
+#include "gl/gl.h"
+#include "io/file_util.h"
+
+namespace fish::editor {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr float kToolPanelWidth = 330.0f;
+constexpr const char* kQuitTitle = "Unsaved changes";
+
+// The glfw backend fills io.KeyMap with GLFW key codes; the headless path uses the same codes, so tests and
+// shortcuts can name keys as GLFW_KEY_* either way.
+void mapKeysLikeGlfwBackend(ImGuiIO& io) {
+  io.KeyMap[ImGuiKey_Tab] = GLFW_KEY_TAB;
+  io.KeyMap[ImGuiKey_LeftArrow] = GLFW_KEY_LEFT;
+  io.KeyMap[ImGuiKey_RightArrow] = GLFW_KEY_RIGHT;
+  io.KeyMap[ImGuiKey_UpArrow] = GLFW_KEY_UP;
+  io.KeyMap[ImGuiKey_DownArrow] = GLFW_KEY_DOWN;
+  io.KeyMap[ImGuiKey_PageUp] = GLFW_KEY_PAGE_UP;
+  io.KeyMap[ImGuiKey_PageDown] = GLFW_KEY_PAGE_DOWN;
+  io.KeyMap[ImGuiKey_Home] = GLFW_KEY_HOME;
+  io.KeyMap[ImGuiKey_End] = GLFW_KEY_END;
+  io.KeyMap[ImGuiKey_Insert] = GLFW_KEY_INSERT;
+  io.KeyMap[ImGuiKey_Delete] = GLFW_KEY_DELETE;
+  io.KeyMap[ImGuiKey_Backspace] = GLFW_KEY_BACKSPACE;
+  io.KeyMap[ImGuiKey_Space] = GLFW_KEY_SPACE;
+  io.KeyMap[ImGuiKey_Enter] = GLFW_KEY_ENTER;
+  io.KeyMap[ImGuiKey_Escape] = GLFW_KEY_ESCAPE;
+  io.KeyMap[ImGuiKey_KeyPadEnter] = GLFW_KEY_KP_ENTER;
+  io.KeyMap[ImGuiKey_A] = GLFW_KEY_A;
+  io.KeyMap[ImGuiKey_C] = GLFW_KEY_C;
+  io.KeyMap[ImGuiKey_V] = GLFW_KEY_V;
+  io.KeyMap[ImGuiKey_X] = GLFW_KEY_X;
+  io.KeyMap[ImGuiKey_Y] = GLFW_KEY_Y;
+  io.KeyMap[ImGuiKey_Z] = GLFW_KEY_Z;
+}
+
+bool pressed(int glfwKey, bool repeat = false) { return ImGui::IsKeyPressed(glfwKey, repeat); }
+
+bool anyInput(const ImGuiIO& io) {
+  if (io.MouseDelta.x != 0.0f || io.MouseDelta.y != 0.0f || io.MouseWheel != 0.0f || io.MouseWheelH != 0.0f)
+    return true;
+  if (io.InputQueueCharacters.Size > 0) return true;
+  for (bool b : io.MouseDown)
+    if (b) return true;
+  for (bool b : io.KeysDown)
+    if (b) return true;
+  return false;
+}
+
+// Folder to suggest in path dialogs: the project's, else the photo's, else the working folder.
+fs::path suggestFolder(const Document& doc) {
+  if (!doc.filePath().empty()) return doc.filePath().parent_path();
+  if (!doc.project().photoPath.empty()) return fs::path(doc.project().photoPath).parent_path();
+  std::error_code ec;
+  return fs::current_path(ec);
+}
+
+}  // namespace
+
+EditorApp::EditorApp(Document document, GLFWwindow* window) : m_document(std::move(document)), m_window(window) {
+  IMGUI_CHECKVERSION();
+  ImGuiContext* previous = ImGui::GetCurrentContext();
+  m_imgui = ImGui::CreateContext();
+  ImGui::SetCurrentContext(m_imgui);
+  bool glfwUp = false;
+  try {
+    ImGuiIO& io = ImGui::GetIO();
+    io.IniFilename = nullptr;  // fixed layout: nothing to remember, and no imgui.ini left in the working folder
+    io.LogFilename = nullptr;
+    ImGui::StyleColorsDark();
+    ImGui::GetStyle().WindowRounding = 0.0f;
+    if (m_window != nullptr) {
+      if (!ImGui_ImplGlfw_InitForOpenGL(m_window, true))
+        throw Error(ExitCode::Software, "ImGui: the GLFW backend failed to initialise");
+      glfwUp = true;
+      // Our key callback sits in front of the backend's (see m_deferredKeyReleases) and forwards to it.
+      glfwSetWindowUserPointer(m_window, this);
+      glfwSetKeyCallback(m_window, &EditorApp::onGlfwKey);
+    } else {
+      mapKeysLikeGlfwBackend(io);
+    }
+    // The opengl3 backend loads its GL entry points itself (imgui_impl_opengl3_loader.h, via libGL.so.1); it works
+    // on the EGL context too, because glvnd dispatches by the thread's current context.
+    if (!ImGui_ImplOpenGL3_Init("#version 450 core"))
+      throw Error(ExitCode::Software, "ImGui: the OpenGL 3 backend failed to initialise (no GL 4.5 context?)");
+    try {
+      m_renderer = std::make_unique<gl::CanvasRenderer>();
+    } catch (...) {
+      ImGui_ImplOpenGL3_Shutdown();
+      throw;
+    }
+  } catch (...) {
+    if (glfwUp) ImGui_ImplGlfw_Shutdown();
+    ImGui::DestroyContext(m_imgui);
+    ImGui::SetCurrentContext(previous);
+    throw;
+  }
+}
+
+EditorApp::~EditorApp() {
+  m_job.cancel();
+  m_job.wait();
+  ImGui::SetCurrentContext(m_imgui);
+  ImGui_ImplOpenGL3_Shutdown();
+  if (m_window != nullptr) {
+    ImGui_ImplGlfw_Shutdown();  // also puts back the callbacks from before the backend, replacing ours
+    glfwSetWindowUserPointer(m_window, nullptr);
+  }
+  ImGui::DestroyContext(m_imgui);
+}
+
+void EditorApp::onGlfwKey(GLFWwindow* window, int key, int scancode, int action, int mods) {
+  auto* app = static_cast<EditorApp*>(glfwGetWindowUserPointer(window));
+  if (app == nullptr) return;
+  ImGui::SetCurrentContext(app->m_imgui);
+  auto& deferred = app->m_deferredKeyReleases;
+  if (action == GLFW_RELEASE && app->m_keyPressedSinceFrame) {
+    deferred.push_back({key, scancode, mods});
+    return;
+  }
+  if (action == GLFW_PRESS) {
+    app->m_keyPressedSinceFrame = true;
+    // Pressed again before its held-back release was delivered: it is down now, so drop that release.
+    std::erase_if(deferred, [key](const KeyEvent& e) { return e.key == key; });
+  }
+  ImGui_ImplGlfw_KeyCallback(window, key, scancode, action, mods);
+}
+
+void EditorApp::flushDeferredKeyReleases() {
+  m_keyPressedSinceFrame = false;
+  for (const KeyEvent& e : m_deferredKeyReleases)
+    ImGui_ImplGlfw_KeyCallback(m_window, e.key, e.scancode, GLFW_RELEASE, e.mods);
+  m_deferredKeyReleases.clear();
+}
+
+void EditorApp::setMessage(std::string text, bool error) {
+  m_message = std::move(text);
+  m_messageIsError = error;
+}
+
+void EditorApp::reportError(const std::exception& e) { setMessage(e.what(), true); }
+
+std::string EditorApp::windowTitle() const {
+  std::string t = "fishmodel - " + m_document.displayName();
+  if (m_document.modified()) t += " *";
+  return t;
+}
+
+const char* EditorApp::openDialogTitle() const {
+  if (m_pathDialog.isOpen()) return PathDialog::title(m_pathDialog.purpose());
+  if (m_quitAsk) return kQuitTitle;
+  return "";
+}
+
+// --- frame
+
+void EditorApp::frame(glm::ivec2 displaySize, float dt) {
+  ImGui::SetCurrentContext(m_imgui);
+  GLint target = 0;
+  glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &target);
+
+  ImGuiIO& io = ImGui::GetIO();
+  if (m_window != nullptr) {
+    ImGui_ImplGlfw_NewFrame();  // display size, framebuffer scale, time step, mouse, keys
+  } else {
+    io.DisplaySize = ImVec2(static_cast<float>(displaySize.x), static_cast<float>(displaySize.y));
+    io.DisplayFramebufferScale = ImVec2(1.0f, 1.0f);
+    io.DeltaTime = dt > 0.0f ? dt : 1.0f / 60.0f;
+  }
+  ImGui_ImplOpenGL3_NewFrame();
+  ImGui::NewFrame();
+  m_sawInput = anyInput(io);
+
+  pollJob();
+  handleShortcuts();
+  drawLayout(glm::vec2(io.DisplaySize.x, io.DisplaySize.y));
+  dispatchPathDialog();
+  drawQuitConfirm();
+  ImGui::Render();
+
+  glBindFramebuffer(GL_DRAW_FRAMEBUFFER, static_cast<GLuint>(target));
+  glViewport(0, 0, displaySize.x, displaySize.y);
+  glDisable(GL_SCISSOR_TEST);
+  glClearColor(0.1f, 0.1f, 0.11f, 1.0f);
+  glClear(GL_COLOR_BUFFER_BIT);
+  ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+  if (m_window != nullptr) flushDeferredKeyReleases();  // this frame has seen them down
+  ++m_frames;
+}
+
+void EditorApp::drawLayout(glm::vec2 display) {
+  const float menuHeight = m_menu.draw(*this);
+  const float statusHeight = StatusBar::height();
+  const float panelWidth = std::min(kToolPanelWidth, std::max(0.0f, display.x * 0.45f));
+  const float bodyHeight = std::max(0.0f, display.y - menuHeight - statusHeight);
+  m_tools.draw(*this, {0.0f, menuHeight}, {panelWidth, bodyHeight});
+  m_canvas.draw(*this, {panelWidth, menuHeight}, {std::max(0.0f, display.x - panelWidth), bodyHeight});
+  m_status.draw(*this, {0.0f, display.y - statusHeight}, {display.x, statusHeight});
+}
+
+void EditorApp::handleShortcuts() {
+  const ImGuiIO& io = ImGui::GetIO();
+  // Keys belong to a text field while one is active, and to a modal while one is open.
+  if (io.WantTextInput || m_pathDialog.isOpen() || m_quitAsk ||
+      ImGui::IsPopupOpen(nullptr, ImGuiPopupFlags_AnyPopupId))
+    return;
+  if (io.KeyCtrl) {
+    if (pressed(GLFW_KEY_Z, true)) io.KeyShift ? redo() : undo();
+    if (pressed(GLFW_KEY_Y, true)) redo();
+    if (pressed(GLFW_KEY_O))
+      showPathDialog(io.KeyShift ? PathDialog::Purpose::OpenProject : PathDialog::Purpose::OpenPhoto);
+    if (pressed(GLFW_KEY_S)) {
+      if (io.KeyShift)
+        showPathDialog(PathDialog::Purpose::SaveProject);
+      else
+        save();
+    }
+    if (pressed(GLFW_KEY_I)) showPathDialog(PathDialog::Purpose::ImportScribble);
+    if (pressed(GLFW_KEY_E)) showPathDialog(PathDialog::Purpose::ExportScribble);
+    if (pressed(GLFW_KEY_Q)) requestQuit();
+    if (pressed(GLFW_KEY_ENTER) || pressed(GLFW_KEY_KP_ENTER)) io.KeyShift ? segmentAll() : segmentCurrentPart();
+    return;
+  }
+  if (io.KeyAlt || io.KeySuper) return;
+  for (int i = 0; i < kPartCount; ++i)
+    if (pressed(GLFW_KEY_1 + i)) m_document.settings.currentPart = static_cast<Part>(i);
+  if (pressed(GLFW_KEY_F)) fitToWindow();
+  if (pressed(GLFW_KEY_ESCAPE) && busy()) cancelSegmentation();
+}
+
+void EditorApp::pollJob() {
+  if (std::optional<JobOutcome> out = m_job.takeFinished()) {
+    const ApplyReport r = applyOutcome(m_document, std::move(*out));
+    setMessage(r.message, r.error);
+  }
+}
+
+void EditorApp::waitForJob() {
+  if (std::optional<JobOutcome> out = m_job.wait()) {
+    const ApplyReport r = applyOutcome(m_document, std::move(*out));
+    setMessage(r.message, r.error);
+  }
+}
+
+// --- dialogs
+
+void EditorApp::showPathDialog(PathDialog::Purpose purpose) {
+  using P = PathDialog::Purpose;
+  const bool edits = purpose != P::ExportScribble && purpose != P::SaveProject;
+  if (busy() && edits) {
+    setMessage("busy: wait for the segmentation to finish or cancel it", true);
+    return;
+  }
+  const bool needsPhoto = purpose == P::SaveProject || purpose == P::ImportScribble || purpose == P::ExportScribble;
+  if (needsPhoto && !m_document.hasPhoto()) {
+    setMessage("open a photo first", true);
+    return;
+  }
+  const fs::path folder = suggestFolder(m_document);
+  const std::string part(partName(m_document.settings.currentPart));
+  fs::path initial;
+  switch (purpose) {
+    case P::OpenPhoto:
+    case P::OpenProject: initial = folder.empty() ? fs::path() : folder / ""; break;
+    case P::SaveProject:
+      if (!m_document.filePath().empty())
+        initial = m_document.filePath();
+      else
+        initial = folder / (fs::path(m_document.project().photoPath).stem().string() + ".fishproj");
+      break;
+    case P::ImportScribble:
+    case P::ExportScribble: initial = folder / ("scribble_" + part + ".png"); break;
+  }
+  m_pathDialog.open(purpose, initial);
+}
+
+void EditorApp::dispatchPathDialog() {
+  const std::optional<fs::path> path = m_pathDialog.draw();
+  if (!path) return;
+  using P = PathDialog::Purpose;
+  switch (m_pathDialog.purpose()) {
+    case P::OpenPhoto: openFile(*path); break;  // a .fishproj typed here opens as a project
+    case P::OpenProject: openProject(*path); break;
+    case P::SaveProject: {
+      fs::path p = *path;
+      if (p.extension().empty()) p += ".fishproj";
+      saveProject(p);
+      break;
+    }
+    case P::ImportScribble: importScribble(*path); break;
+    case P::ExportScribble: exportScribble(*path); break;
+  }
+}
+
+void EditorApp::requestQuit(bool force) {
+  if (force || !m_confirmQuit || !m_document.modified())
+    m_quitConfirmed = true;
+  else
+    m_quitAsk = true;
+}
+
+void EditorApp::drawQuitConfirm() {
+  constexpr const char* kTitle = kQuitTitle;
+  if (m_quitAsk && !ImGui::IsPopupOpen(kTitle)) ImGui::OpenPopup(kTitle);
+  const ImGuiViewport* vp = ImGui::GetMainViewport();
+  ImGui::SetNextWindowPos(ImVec2(vp->WorkPos.x + vp->WorkSize.x * 0.5f, vp->WorkPos.y + vp->WorkSize.y * 0.5f),
+                          ImGuiCond_Appearing, ImVec2(0.5f, 0.5f));
+  if (!ImGui::BeginPopupModal(kTitle, nullptr, ImGuiWindowFlags_AlwaysAutoResize | ImGuiWindowFlags_NoSavedSettings))
+    return;
+  ImGui::Text("%s has unsaved changes.", m_document.displayName().c_str());
+  bool close = false;
+  if (!m_document.filePath().empty()) {
+    if (ImGui::Button("Save and quit")) {
+      close = true;
+      if (save()) m_quitConfirmed = true;
+    }
+    ImGui::SameLine();
+  }
+  if (ImGui::Button("Quit without saving")) {
+    close = true;
+    m_quitConfirmed = true;
+  }
+  ImGui::SameLine();
+  if (ImGui::Button("Cancel") || ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_Escape), false)) close = true;
+  if (close) {
+    m_quitAsk = false;
+    ImGui::CloseCurrentPopup();
+  }
+  ImGui::EndPopup();
+}
+
+// --- actions
+
+bool EditorApp::openFile(const fs::path& path) {
+  return path.extension() == ".fishproj" ? openProject(path) : openPhoto(path);
+}
+
+bool EditorApp::openPhoto(const fs::path& path) {
+  if (busy()) return false;
+  try {
+    m_document.openPhotoFile(path);
+    const Image& p = m_document.project().photo;
+    setMessage("Opened " + io::displayPath(path) + " (" + std::to_string(p.width) + "x" + std::to_string(p.height) +
+                   ")",
+               false);
+    m_canvas.requestFit();
+    return true;
+  } catch (const std::exception& e) {
+    reportError(e);
+    return false;
+  }
+}
+
+bool EditorApp::openProject(const fs::path& path) {
+  if (busy()) return false;
+  try {
+    m_document.openProjectFile(path);
+    setMessage("Opened project " + io::displayPath(path), false);
+    m_canvas.requestFit();
+    return true;
+  } catch (const std::exception& e) {
+    reportError(e);
+    return false;
+  }
+}
+
+bool EditorApp::saveProject(const fs::path& path) {
+  try {
+    m_document.saveProjectFile(path);
+    setMessage("Saved " + io::displayPath(path), false);
+    return true;
+  } catch (const std::exception& e) {
+    reportError(e);
+    return false;
+  }
+}
+
+bool EditorApp::save() {
+  if (!m_document.hasPhoto()) {
+    setMessage("nothing to save: open a photo first", true);
+    return false;
+  }
+  if (m_document.filePath().empty()) {
+    showPathDialog(PathDialog::Purpose::SaveProject);
+    return false;
+  }
+  return saveProject(m_document.filePath());
+}
+
+bool EditorApp::importScribble(const fs::path& path) {
+  if (busy()) return false;
+  try {
+    const Part p = m_document.settings.currentPart;
+    m_document.importScribbleFile(p, path);
+    const LabelMap& l = m_document.project().part(p).baseLabels;
+    setMessage("Imported " + io::displayPath(path) + " for " + std::string(partName(p)) + ": " +
+                   std::to_string(l.count(Label::Foreground)) + " foreground, " +
+                   std::to_string(l.count(Label::Background)) + " background px",
+               false);
+    return true;
+  } catch (const std::exception& e) {
+    reportError(e);
+    return false;
+  }
+}
+
+bool EditorApp::exportScribble(const fs::path& path) {
+  try {
+    m_document.exportScribbleFile(m_document.settings.currentPart, path);
+    setMessage("Exported " + std::string(partName(m_document.settings.currentPart)) + " marks to " +
+                   io::displayPath(path),
+               false);
+    return true;
+  } catch (const std::exception& e) {
+    reportError(e);
+    return false;
+  }
+}
+
+bool EditorApp::undo() {
+  if (busy()) return false;
+  const std::string label = m_document.undoLabel();
+  try {
+    if (!m_document.undo()) return false;
+  } catch (const std::exception& e) {
+    reportError(e);
+    return false;
+  }
+  setMessage("Undo " + label, false);
+  return true;
+}
+
+bool EditorApp::redo() {
+  if (busy()) return false;
+  const std::string label = m_document.redoLabel();
+  try {
+    if (!m_document.redo()) return false;
+  } catch (const std::exception& e) {
+    reportError(e);
+    return false;
+  }
+  setMessage("Redo " + label, false);
+  return true;
+}
+
+bool EditorApp::clearCurrentPart() {
+  if (busy()) return false;
+  return m_document.clearMarks(m_document.settings.currentPart);
+}
+
+bool EditorApp::clearCurrentMask() {
+  const Part p = m_document.settings.currentPart;
+  if (busy() || !m_document.project().part(p).segmented()) return false;
+  m_document.setSegmentation({SegmentationResult{p, {}, {}, {}}}, "Clear mask (" + std::string(partName(p)) + ")");
+  return true;
+}
+
+bool EditorApp::segmentCurrentPart() {
+  if (busy() || !m_document.hasPhoto()) return false;
+  const Part p = m_document.settings.currentPart;
+  if (!m_document.project().part(p).hasMarks()) {
+    setMessage("no marks for " + std::string(partName(p)) + ": paint foreground (red) and background (blue) first",
+               true);
+    return false;
+  }
+  if (!startSegmentation(m_job, m_document, {p}, "Segment " + std::string(partName(p)))) return false;
+  setMessage("Segmenting " + std::string(partName(p)) + "...", false);
+  return true;
+}
+
+bool EditorApp::segmentAll() {
+  if (busy() || !m_document.hasPhoto()) return false;
+  std::vector<Part> parts = partsWithMarks(m_document.project());
+  if (parts.empty()) {
+    setMessage("no part has marks yet", true);
+    return false;
+  }
+  if (!startSegmentation(m_job, m_document, std::move(parts), "Segment all")) return false;
+  setMessage("Segmenting all marked parts...", false);
+  return true;
+}
+
+void EditorApp::cancelSegmentation() {
+  if (busy()) m_job.cancel();
+}
+
+}  // namespace fish::editor

@@ -1,0 +1,129 @@
+#pragma once
+// photo contours -> least-squares splines -> body axis -> elliptical cross-sections -> lofted body + flat fins.
+// Entry points shared by the editor and the CLI. Everything here is plain math on fish types (no GL, no OpenCV).
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "contour.h"
+#include "fish_model.h"
+#include "mesh.h"
+#include "project.h"
+
+namespace fish {
+
+// Builds the model from a segmented project (the body must be segmented; fins are optional). Uses each part's
+// contour and texture; the photo frame is the body mask's size (the photo's, when the project has one, must match).
+// Throws fish::Error(DataErr) for a contour with fewer than 16 points, a self-intersecting fitted outline, a part
+// mask touching the photo border, fins without a body, a body not segmented; fish::Error(Usage) for params out of
+// range. Fin settings start at zero.
+FishModel buildModel(const Project& project, const ModelParams& params);
+
+// Re-derives axis, sections and fin attachment (attachFins) from model.bodyOutline, the fins' outlines and
+// model.params (after a parameter change); keeps fin outlines, settings and textures. Discards section edits.
+void rebuildSections(FishModel& model);
+
+// Recomputes every fin's base line and depth from the current body outline and sections (call after editing
+// sections or the outline; moveSectionControlPoint does it itself). Base line rule, per fin:
+//  - a fin whose outline's area centroid lies outside the body outline (dorsal, caudal, anal, most pelvic fins):
+//    the ends of the longest cyclic run of fin-outline samples (1 px apart) within 3 px (plus the smallest
+//    fin-to-body distance) of the body outline;
+//  - a fin lying on the flank (centroid inside the body outline, e.g. a pectoral fin): the longest run of samples
+//    within 15 % of the fin's axial extent from its snout-most point (a pectoral fin's root points at the head).
+// Depth: 0 for median fins; for paired fins the body surface's v (section units) at the base midpoint,
+// interpolated linearly between the two nearest sections, with the midpoint kept 10 % of the section's half-height
+// inside the outline (a pelvic fin's base is on the belly outline, where the depth is 0: the fin and its twin
+// would share one plane).
+void attachFins(FishModel& model);
+
+// Only the depth part of attachFins (cheap; base lines unchanged), for the per-drag path.
+void updateFinDepths(FishModel& model);
+
+// Validates params (ranges in fish_model.h); throws fish::Error(Usage) naming the bad one.
+void checkParams(const ModelParams& params);
+
+// Validates a model from outside (a model file): photo size, params (ranges above), finite numbers everywhere,
+// K sections of M control points each, a non-degenerate axis, fins of fin kinds with at least 3 outline points,
+// textures empty or photo-sized RGBA. Throws fish::Error(DataErr) naming the first bad field.
+void checkModel(const FishModel& model);
+
+// Contour (integer pixel centres, see contour.h) -> outline points for fitting: each point moved 0.5 px outward
+// along the contour normal, so the polygon follows the mask's pixel edges rather than its boundary pixels' centres
+// (without this a model's silhouette is half a pixel thinner than its mask all round).
+std::vector<glm::dvec2> outlinePointsFromContour(const Contour& contour);
+
+// Axis of a body outline (photo px): the principal axis of the outline's area (second moments), oriented by the
+// head direction, tilted by params.tiltDegrees when given. An automatic tilt beyond 20 degrees, or one from a
+// nearly round outline (principal moments within a factor 1.5), is taken as 0 (the paper assumes a horizontal
+// fish; such a tilt is the fins' doing, not the body's). Head direction: params.headRight when given; else, with
+// a caudal fin outline, the end away from it; else headRightFromOutline.
+BodyAxis computeBodyAxis(const ClosedBSpline& outline, const ModelParams& params,
+                         const std::optional<glm::dvec2>& caudalCentroid = std::nullopt);
+
+// Head direction of an outline alone (no caudal fin known), for an outline lying roughly along the photo x axis:
+// the thickness profile across the axis (height of the outline at 64 stations) decides.
+//  1. A caudal peduncle: the most prominent interior valley of the profile (a station thinner than both the
+//     thickest station between it and the nearer end and the thickest one on the other side, by at least 15 % of
+//     the maximum) lying in an outer third marks the tail end. Masks that include the caudal fin show one.
+//  2. Otherwise the thicker end is the head: mean height over the outer 20 % at each end.
+bool headRightFromOutline(const ClosedBSpline& outline);
+
+// Cross-section spline of an ellipse with semi-axes a (u) and b (v), M control points, in the orientation of
+// BodySection::shape (starts at the top, turns towards +v).
+ClosedBSpline ellipseSection(double a, double b, int controlPoints);
+
+// Body surface depth v >= 0 (section units, before depthScale) at a photo point: linear interpolation between the
+// two sections nearest along the axis, each giving the largest v of its curve at the point's u; 0 outside.
+double surfaceDepth(const FishModel& model, glm::dvec2 photo);
+
+// Body mesh: a closed, 2-manifold, outward-facing triangle mesh through every section curve (sectionSamples
+// points each, at t = j / S) closed by one vertex at each end: the outline's extreme points along the axis
+// (world z = 0). Built through OpenMesh (TriMesh topology, face and vertex normals: vertex normal = normalised sum
+// of the unit normals of its faces). UVs = photoToUV of each vertex's photo position (both flanks map onto the
+// photo's body texture, the far side mirrored, no seam: the top and bottom outline points have v = 0 on both).
+// Vertex layout: 0 = tail apex, 1 + k * S + j = sample j of section k, last = snout apex.
+MeshData bodyMesh(const FishModel& model);
+
+// The same mesh, built incrementally for the per-drag path: keeps the OpenMesh topology between calls and only
+// moves vertices and refreshes normals when K and S are unchanged. Not thread-safe; one per viewport/document.
+class BodyLoft {
+ public:
+  BodyLoft();
+  ~BodyLoft();
+  BodyLoft(BodyLoft&&) noexcept;
+  BodyLoft& operator=(BodyLoft&&) noexcept;
+  BodyLoft(const BodyLoft&) = delete;
+  BodyLoft& operator=(const BodyLoft&) = delete;
+
+  // Rebuilds for `model`; the reference stays valid until the next call or destruction.
+  const MeshData& build(const FishModel& model);
+  const MeshData& mesh() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> m_impl;
+};
+
+// World-space polyline of section k's curve (`samples` points, closed, last != first), for drawing.
+std::vector<glm::vec3> sectionCurveWorld(const FishModel& model, int k, int samples = 64);
+
+struct FinMesh {
+  Part kind = Part::Dorsal;
+  bool twin = false;  // the mirrored far-side copy of a paired fin
+  int fin = 0;        // index into FishModel::fins
+  MeshData mesh;      // flat, double-sided (both windings present), UVs into the fin's texture
+};
+// Each fin: its outline sampled at 4 N points (simple: checked when built), ear-clipped, placed by its settings:
+//   1. tilt: rotation in the photo plane about the base midpoint (counter-clockwise in the side view);
+//   2. shift: along * axis.direction() + up * axis.normalUp() (photo px);
+//   3. opening: rotation about the (moved) base line, the fin's side of the line lifting towards +z;
+//   at world z = depth * depthScale. Vertices 0..P-1 are the front side (normal towards +z when flat, triangles
+// counter-clockwise seen from +z), P..2P-1 the same points with flipped normals and reversed triangles. A paired
+// fin's twin is the mirror image through z = 0 (z -> -z), i.e. at -depth with mirrored opening.
+// UVs = photoToUV of the untransformed outline point.
+std::vector<FinMesh> finMeshes(const FishModel& model);
+
+// Sample points of a fin outline used by finMeshes (4 N points at t = i / 4N).
+std::vector<glm::dvec2> finPolygon(const FinModel& fin);
+
+}  // namespace fish

@@ -1,0 +1,17 @@
+# The fishmodel executable's command-line contract, run as a child process.
+fish_add_gtest(cli_tests
+  SOURCES cli_test.cpp
+  LIBS fish_seg fish_geom nlohmann_json::nlohmann_json
+  LABELS cli)
+target_compile_definitions(cli_tests PRIVATE FISHMODEL_EXE="$<TARGET_FILE:fishmodel>"
+  FISHMODEL_SAMPLE_TRUTH="${PROJECT_SOURCE_DIR}/data/sample/fish_mask.png")
+add_dependencies(cli_tests fishmodel)
+
+# `build` and `render` on every shared fish photo (silhouette IoU against the truth and segment's body mask) and
+# their bad inputs, run as child processes.
+fish_add_gtest(model_cli_tests
+  SOURCES model_cli_test.cpp
+  LIBS fish_seg fish_geom nlohmann_json::nlohmann_json
+  LABELS model)
+target_compile_definitions(model_cli_tests PRIVATE FISHMODEL_EXE="$<TARGET_FILE:fishmodel>")
+add_dependencies(model_cli_tests fishmodel)

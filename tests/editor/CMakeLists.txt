@@ -1,0 +1,16 @@
+# Editor tests.
+# - editor_document_test: Document, commands, undo/redo, history bound, the GrabCut job runner. No GL, no ImGui.
+# - editor_headless_test (label gl): whole ImGui frames of EditorApp on a headless EGL context with synthetic mouse
+#   and keyboard input.
+# - editor_window_test (label window): the real `fishmodel` binary in a window under Xvfb, driven by xdotool and
+#   checked by screenshots taken with system tools. It starts its own Xvfb (a free display via -displayfd).
+# One label each: fish_add_gtest passes LABELS through gtest_discover_tests' PROPERTIES, where a second label would
+# be read as a property name.
+fish_add_gtest(editor_document_test SOURCES document_test.cpp LIBS fish_editor_model fish_seg fish_io LABELS editor)
+fish_add_gtest(editor_headless_test SOURCES headless_test.cpp LIBS fish_editor fish_seg fish_io fish_gl LABELS gl)
+
+if(TARGET fishmodel)
+  fish_add_gtest(editor_window_test SOURCES window_test.cpp LIBS fish_io fish_seg LABELS window)
+  target_compile_definitions(editor_window_test PRIVATE FISHMODEL_EXE="$<TARGET_FILE:fishmodel>")
+  add_dependencies(editor_window_test fishmodel)
+endif()

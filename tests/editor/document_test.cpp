@@ -1,0 +1,388 @@
+// Pure Document / command tests: no GL, no ImGui.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <vector>
+
+#include "editor/commands.h"
+#include "editor/document.h"
+#include "editor/segmentation_job.h"
+#include "geom/error.h"
+#include "io/project_file.h"
+#include "seg/image_io.h"
+
+namespace fish::editor {
+namespace {
+
+namespace fs = std::filesystem;
+
+const fs::path kSample = fs::path(FISH_SOURCE_DIR) / "data" / "sample";
+
+// A document on a synthetic photo (a bright disc on a dark background), without touching files.
+Project syntheticProject(int w = 64, int h = 48) {
+  Project p;
+  p.photoPath = "synthetic.png";
+  p.photo = Image(w, h, 3, 20);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const int dx = x - w / 2, dy = y - h / 2;
+      if (dx * dx + dy * dy < (h / 3) * (h / 3)) {
+        std::uint8_t* px = p.photo.at(x, y);
+        px[0] = 230;
+        px[1] = 200;
+        px[2] = 60;
+      }
+    }
+  return p;
+}
+
+void newDocument(Document& d, Project p = syntheticProject()) {
+  d.execute(std::make_unique<ReplaceProjectCommand>(std::move(p), fs::path{}, "New"));
+}
+
+Stroke line(StrokeKind k, glm::vec2 a, glm::vec2 b, float r = 2.0f) { return Stroke{k, r, {a, b}}; }
+
+fs::path tempDir(const std::string& name) {
+  const fs::path d = fs::path(FISH_BINARY_DIR) / "test_tmp" / "editor" / name;
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+TEST(Document, AddStrokeIsOneUndoStep) {
+  Document d;
+  newDocument(d);
+  const std::uint64_t labels0 = d.labelsRevision(Part::Dorsal);
+  const std::uint64_t masks0 = d.masksRevision();
+  const std::uint64_t photo0 = d.photoRevision();
+  const Stroke s = line(StrokeKind::Foreground, {10, 10}, {30, 20});
+  ASSERT_TRUE(d.addStroke(Part::Dorsal, s));
+  ASSERT_EQ(d.project().part(Part::Dorsal).strokes.size(), 1u);
+  EXPECT_EQ(d.project().part(Part::Dorsal).strokes[0], s);
+  EXPECT_TRUE(d.project().part(Part::Body).strokes.empty());
+  // Only the dorsal marks changed: the canvas re-uploads that label map and nothing else.
+  EXPECT_GT(d.labelsRevision(Part::Dorsal), labels0);
+  EXPECT_EQ(d.masksRevision(), masks0);
+  EXPECT_EQ(d.photoRevision(), photo0);
+  EXPECT_EQ(d.labelsRevision(Part::Body), 1u);  // bumped once by "New" only
+  EXPECT_EQ(d.undoLabel(), "Foreground stroke (dorsal)");
+
+  ASSERT_TRUE(d.undo());
+  EXPECT_TRUE(d.project().part(Part::Dorsal).strokes.empty());
+  EXPECT_EQ(d.redoLabel(), "Foreground stroke (dorsal)");
+  ASSERT_TRUE(d.redo());
+  ASSERT_EQ(d.project().part(Part::Dorsal).strokes.size(), 1u);
+  EXPECT_EQ(d.project().part(Part::Dorsal).strokes[0], s);
+}
+
+TEST(Document, RejectsStrokesWithoutPhotoOrGeometry) {
+  Document d;
+  EXPECT_FALSE(d.addStroke(Part::Body, line(StrokeKind::Foreground, {1, 1}, {2, 2})));
+  EXPECT_FALSE(d.canUndo());
+  newDocument(d);
+  const std::size_t n = d.undoCount();
+  EXPECT_FALSE(d.addStroke(Part::Body, Stroke{StrokeKind::Foreground, 0.0f, {{1, 1}}}));
+  EXPECT_FALSE(d.addStroke(Part::Body, Stroke{StrokeKind::Foreground, 2.0f, {}}));
+  EXPECT_FALSE(d.addStroke(Part::Body, Stroke{StrokeKind::Foreground, 2.0f, {{NAN, 1.0f}}}));
+  EXPECT_EQ(d.undoCount(), n);
+}
+
+TEST(Document, ClearMarksAndUndo) {
+  Document d;
+  newDocument(d);
+  EXPECT_FALSE(d.clearMarks(Part::Body));  // nothing to clear: no command
+  d.addStroke(Part::Body, line(StrokeKind::Foreground, {20, 20}, {40, 24}));
+  d.addStroke(Part::Body, line(StrokeKind::Background, {2, 2}, {60, 2}));
+  const Project before = d.project();
+  ASSERT_TRUE(d.clearMarks(Part::Body));
+  EXPECT_FALSE(d.project().part(Part::Body).hasMarks());
+  EXPECT_EQ(d.project().labels(Part::Body).count(Label::Unmarked), 64u * 48u);
+  d.undo();
+  EXPECT_EQ(d.project(), before);
+}
+
+TEST(Document, NewCommandClearsRedo) {
+  Document d;
+  newDocument(d);
+  d.addStroke(Part::Body, line(StrokeKind::Foreground, {20, 20}, {40, 24}));
+  d.undo();
+  ASSERT_TRUE(d.canRedo());
+  d.addStroke(Part::Body, line(StrokeKind::Background, {1, 1}, {5, 5}));
+  EXPECT_FALSE(d.canRedo());
+  EXPECT_EQ(d.project().part(Part::Body).strokes.size(), 1u);
+}
+
+TEST(Document, IterationsCommand) {
+  Document d;
+  newDocument(d);
+  EXPECT_EQ(d.project().segmentation.iterations, 5);
+  EXPECT_FALSE(d.setIterations(5));  // unchanged: no command
+  ASSERT_TRUE(d.setIterations(12));
+  EXPECT_EQ(d.project().segmentation.iterations, 12);
+  ASSERT_TRUE(d.setIterations(1000));  // clamped
+  EXPECT_EQ(d.project().segmentation.iterations, 100);
+  d.undo();
+  EXPECT_EQ(d.project().segmentation.iterations, 12);
+  d.undo();
+  EXPECT_EQ(d.project().segmentation.iterations, 5);
+  d.redo();
+  EXPECT_EQ(d.project().segmentation.iterations, 12);
+}
+
+TEST(Document, SegmentationResultIsUndoable) {
+  Document d;
+  newDocument(d);
+  SegmentationResult r{Part::Caudal, Mask(64, 48), {}, Image(64, 48, 4)};
+  r.mask.set(3, 4, true);
+  r.contour = {{3, 4}};
+  const std::uint64_t masks0 = d.masksRevision();
+  d.setSegmentation({r}, "Segment caudal");
+  EXPECT_EQ(d.project().part(Part::Caudal).mask, r.mask);
+  EXPECT_GT(d.masksRevision(), masks0);
+  d.undo();
+  EXPECT_FALSE(d.project().part(Part::Caudal).segmented());
+  // A result of the wrong size is refused and changes nothing.
+  const std::uint64_t rev = d.revision();
+  EXPECT_THROW(d.setSegmentation({SegmentationResult{Part::Body, Mask(3, 3), {}, Image(3, 3, 4)}}, "bad"), Error);
+  EXPECT_EQ(d.revision(), rev);
+}
+
+// Every kind of command, then all undone and all redone: each intermediate Project is reproduced exactly.
+TEST(Document, NUndosThenNRedosGiveTheSameProject) {
+  Document d;
+  d.openPhotoFile(kSample / "photo.png");
+  std::vector<Project> states{d.project()};
+  auto snap = [&] { states.push_back(d.project()); };
+  d.addStroke(Part::Body, line(StrokeKind::Foreground, {100, 120}, {300, 130}, 4.0f));
+  snap();
+  d.addStroke(Part::Body, line(StrokeKind::Background, {5, 5}, {560, 5}, 3.0f));
+  snap();
+  d.importScribbleFile(Part::Caudal, kSample / "scribble_caudal.png");
+  snap();
+  d.addStroke(Part::Caudal, line(StrokeKind::Erase, {500, 100}, {520, 140}, 6.0f));
+  snap();
+  d.setIterations(7);
+  snap();
+  const int w = d.project().photo.width, h = d.project().photo.height;
+  SegmentationResult r{Part::Body, Mask(w, h), {}, Image(w, h, 4)};
+  for (int x = 100; x < 200; ++x) r.mask.set(x, 120, true);
+  r.contour = traceOuterContour(r.mask);
+  d.setSegmentation({r}, "Segment body");
+  snap();
+  d.clearMarks(Part::Body);
+  snap();
+  d.openPhotoFile(kSample / "fish_mask.png");  // a different photo: replaces everything
+  snap();
+
+  const std::size_t n = states.size() - 1;
+  ASSERT_EQ(d.undoCount(), n + 1);  // + the first "Open photo"
+  for (std::size_t i = n; i-- > 0;) {
+    ASSERT_TRUE(d.undo());
+    ASSERT_EQ(d.project(), states[i]) << "after undo to state " << i;
+  }
+  for (std::size_t i = 1; i <= n; ++i) {
+    ASSERT_TRUE(d.redo());
+    ASSERT_EQ(d.project(), states[i]) << "after redo to state " << i;
+  }
+  EXPECT_FALSE(d.canRedo());
+}
+
+TEST(Document, HistoryMemoryIsBounded) {
+  const std::size_t budget = 64 * 1024;
+  Document d(budget);
+  newDocument(d);  // ~9 KiB photo
+  Stroke s{StrokeKind::Foreground, 2.0f, {}};
+  for (int i = 0; i < 200; ++i) s.points.push_back({static_cast<float>(i % 60), 10.0f});  // ~1.6 KiB per stroke
+  for (int i = 0; i < 200; ++i) d.addStroke(Part::Body, s);
+  EXPECT_EQ(d.project().part(Part::Body).strokes.size(), 200u);
+  EXPECT_LE(d.historyBytes(), budget);
+  EXPECT_LT(d.undoCount(), 200u);
+  EXPECT_GT(d.undoCount(), 10u);
+  // The remaining steps still undo in order; the dropped ones stay applied.
+  const std::size_t kept = d.undoCount();
+  while (d.undo()) {
+  }
+  EXPECT_EQ(d.project().part(Part::Body).strokes.size(), 200u - kept);
+  EXPECT_TRUE(d.modified());  // the state the history began with is gone
+  // One command larger than the whole budget is still kept (so the last step can always be undone).
+  Document small(16);
+  newDocument(small);
+  EXPECT_EQ(small.undoCount(), 1u);
+  small.addStroke(Part::Body, s);
+  EXPECT_EQ(small.undoCount(), 1u);
+  small.undo();
+  EXPECT_TRUE(small.project().part(Part::Body).strokes.empty());
+}
+
+TEST(Document, ModifiedFollowsSaveAndUndo) {
+  const fs::path dir = tempDir("modified");
+  Document d;
+  d.openPhotoFile(kSample / "photo.png");
+  EXPECT_FALSE(d.modified());
+  EXPECT_EQ(d.displayName(), "photo.png");
+  d.addStroke(Part::Body, line(StrokeKind::Foreground, {100, 120}, {300, 130}));
+  EXPECT_TRUE(d.modified());
+  d.undo();
+  EXPECT_FALSE(d.modified());
+  d.redo();
+  EXPECT_TRUE(d.modified());
+  d.saveProjectFile(dir / "a.fishproj");
+  EXPECT_FALSE(d.modified());
+  EXPECT_EQ(d.filePath(), dir / "a.fishproj");
+  EXPECT_EQ(d.displayName(), "a.fishproj");
+
+  Document e;
+  e.openFile(dir / "a.fishproj");
+  EXPECT_EQ(e.project(), d.project());
+  EXPECT_FALSE(e.modified());
+  EXPECT_EQ(e.filePath(), dir / "a.fishproj");
+}
+
+TEST(Document, BadInputLeavesDocumentUnchanged) {
+  const fs::path dir = tempDir("bad_input");
+  Document d;
+  d.openPhotoFile(kSample / "photo.png");
+  d.addStroke(Part::Body, line(StrokeKind::Foreground, {100, 120}, {300, 130}));
+  const Project before = d.project();
+  const std::uint64_t rev = d.revision();
+  const std::size_t undo = d.undoCount();
+
+  auto expectCode = [&](auto&& f, ExitCode code) {
+    try {
+      f();
+      ADD_FAILURE() << "no error";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), code) << e.what();
+      EXPECT_FALSE(std::string(e.what()).empty());
+    }
+    EXPECT_EQ(d.project(), before);
+    EXPECT_EQ(d.revision(), rev);
+    EXPECT_EQ(d.undoCount(), undo);
+  };
+  expectCode([&] { d.openPhotoFile(dir / "missing.png"); }, ExitCode::NoInput);
+  {
+    std::ofstream(dir / "empty.png").flush();
+    expectCode([&] { d.openPhotoFile(dir / "empty.png"); }, ExitCode::DataErr);
+  }
+  {
+    std::ofstream(dir / "text.png") << "this is not an image";
+    expectCode([&] { d.openPhotoFile(dir / "text.png"); }, ExitCode::DataErr);
+    expectCode([&] { d.openProjectFile(dir / "text.png"); }, ExitCode::DataErr);
+  }
+  // A scribble of another size.
+  {
+    const std::vector<std::uint8_t> png = seg::encodeScribble(LabelMap(10, 10));
+    std::ofstream(dir / "small.png", std::ios::binary).write(reinterpret_cast<const char*>(png.data()), png.size());
+    expectCode([&] { d.importScribbleFile(Part::Body, dir / "small.png"); }, ExitCode::DataErr);
+  }
+  // Saving into a folder that does not exist.
+  expectCode([&] { d.saveProjectFile(dir / "no" / "such" / "dir" / "x.fishproj"); }, ExitCode::CantCreate);
+  EXPECT_TRUE(d.filePath().empty());
+}
+
+TEST(Document, ExportThenImportScribbleRoundTrips) {
+  const fs::path dir = tempDir("scribble");
+  Document d;
+  d.openPhotoFile(kSample / "photo.png");
+  d.addStroke(Part::Anal, line(StrokeKind::Foreground, {300, 200}, {340, 210}, 3.0f));
+  d.addStroke(Part::Anal, line(StrokeKind::Background, {300, 240}, {340, 240}, 3.0f));
+  const LabelMap labels = d.project().labels(Part::Anal);
+  d.exportScribbleFile(Part::Anal, dir / "anal.png");
+  d.importScribbleFile(Part::Pelvic, dir / "anal.png");
+  EXPECT_EQ(d.project().labels(Part::Pelvic), labels);
+  EXPECT_TRUE(d.project().part(Part::Pelvic).strokes.empty());
+  d.undo();
+  EXPECT_FALSE(d.project().part(Part::Pelvic).hasMarks());
+}
+
+// --- the GrabCut job runner (real GrabCut on the bundled sample; no UI)
+
+TEST(SegmentationJob, SegmentsOffThreadAndAppliesAsOneUndoStep) {
+  Document d;
+  d.openPhotoFile(kSample / "photo.png");
+  d.importScribbleFile(Part::Body, kSample / "scribble_body.png");
+  SegmentationJob job;
+  ASSERT_TRUE(startSegmentation(job, d, {Part::Body}, "Segment body"));
+  EXPECT_TRUE(job.busy());
+  EXPECT_FALSE(startSegmentation(job, d, {Part::Body}, "again"));  // one job at a time
+  std::optional<JobOutcome> out = job.wait();
+  ASSERT_TRUE(out.has_value());
+  EXPECT_FALSE(job.busy());
+  ASSERT_TRUE(out->ok) << out->message;
+  const std::size_t undo = d.undoCount();
+  const ApplyReport r = applyOutcome(d, std::move(*out));
+  EXPECT_TRUE(r.applied) << r.message;
+  EXPECT_FALSE(r.error);
+  EXPECT_EQ(d.undoCount(), undo + 1);
+  const PartState& body = d.project().part(Part::Body);
+  EXPECT_GT(body.mask.area(), 10000u);
+  EXPECT_FALSE(body.contour.empty());
+  EXPECT_EQ(body.texture.channels, 4);
+  d.undo();
+  EXPECT_FALSE(d.project().part(Part::Body).segmented());
+}
+
+TEST(SegmentationJob, SegmentAllKeepsPartsDisjoint) {
+  Document d;
+  d.openPhotoFile(kSample / "photo.png");
+  for (const char* name : {"body", "caudal", "anal", "pelvic"})
+    d.importScribbleFile(*parsePart(name), kSample / (std::string("scribble_") + name + ".png"));
+  const std::vector<Part> parts = partsWithMarks(d.project());
+  ASSERT_EQ(parts, (std::vector<Part>{Part::Body, Part::Caudal, Part::Anal, Part::Pelvic}));
+  SegmentationJob job;
+  ASSERT_TRUE(startSegmentation(job, d, parts, "Segment all"));
+  const ApplyReport r = applyOutcome(d, *job.wait());
+  ASSERT_TRUE(r.applied) << r.message;
+  const Project& p = d.project();
+  for (Part a : parts) {
+    EXPECT_GT(p.part(a).mask.area(), 0u) << partName(a);
+    for (Part b : parts) {
+      if (partIndex(b) <= partIndex(a)) continue;
+      for (std::size_t i = 0; i < p.part(a).mask.data.size(); ++i)
+        ASSERT_FALSE(p.part(a).mask.data[i] && p.part(b).mask.data[i]) << partName(a) << " & " << partName(b);
+    }
+  }
+  d.undo();  // the whole "Segment all" is one step
+  for (Part a : parts) EXPECT_FALSE(d.project().part(a).segmented());
+}
+
+TEST(SegmentationJob, ErrorsAndCancelLeaveDocumentUnchanged) {
+  Document d;
+  d.openPhotoFile(kSample / "photo.png");
+  d.addStroke(Part::Dorsal, line(StrokeKind::Background, {5, 5}, {50, 5}));  // background only: no foreground
+  const Project before = d.project();
+  SegmentationJob job;
+  ASSERT_TRUE(startSegmentation(job, d, {Part::Dorsal}, "Segment dorsal"));
+  ApplyReport r = applyOutcome(d, *job.wait());
+  EXPECT_FALSE(r.applied);
+  EXPECT_TRUE(r.error);
+  EXPECT_FALSE(r.message.empty());
+  EXPECT_EQ(d.project(), before);
+
+  d.importScribbleFile(Part::Body, kSample / "scribble_body.png");
+  const Project before2 = d.project();
+  ASSERT_TRUE(startSegmentation(job, d, {Part::Body}, "Segment body"));
+  job.cancel();  // polled between GrabCut iterations and after each part
+  std::optional<JobOutcome> out = job.wait();
+  EXPECT_FALSE(out->ok);
+  EXPECT_EQ(out->code, ExitCode::Cancelled);
+  r = applyOutcome(d, std::move(*out));
+  EXPECT_FALSE(r.applied);
+  EXPECT_FALSE(r.error);  // cancelling is not an error
+  EXPECT_EQ(d.project(), before2);
+
+  // A result computed from marks that changed meanwhile is dropped.
+  ASSERT_TRUE(startSegmentation(job, d, {Part::Body}, "Segment body"));
+  d.addStroke(Part::Body, line(StrokeKind::Foreground, {200, 120}, {210, 120}));
+  const Project before3 = d.project();
+  r = applyOutcome(d, *job.wait());
+  EXPECT_FALSE(r.applied);
+  EXPECT_TRUE(r.error);
+  EXPECT_EQ(d.project(), before3);
+}
+
+}  // namespace
+}  // namespace fish::editor
