@@ -11,4 +11,6 @@ cmake --build "$build" -j "$(nproc)"
 unset DISPLAY WAYLAND_DISPLAY
 (cd "$build" && ctest --output-on-failure --no-tests=error -j 2 --timeout 600)
 echo "== benchmarks (figures only) =="
-"$build/tests/seg/seg_bench" --benchmark_min_time=0.5
+"$build/tests/seg/seg_bench"
+"$build/tests/geom/model_bench" --benchmark_min_time=0.2
+"$build/tests/gl/render_bench" --benchmark_min_time=0.2

@@ -8,6 +8,9 @@
 #include <filesystem>
 #include <string>
 
+#include <optional>
+
+#include "geom/fish_model.h"
 #include "geom/project.h"
 
 namespace fish::editor {
@@ -19,16 +22,23 @@ struct Changes {
   bool masks = false;            // mask, contour or texture of some part
   bool photo = false;            // the photo itself (a new project); implies everything else
   bool params = false;           // segmentation parameters
+  bool model = false;            // the 3D model or its parameters
 
-  static Changes labelsOf(Part p) { return {1u << partIndex(p), false, false, false}; }
-  static Changes everything() { return {(1u << kPartCount) - 1, true, true, true}; }
+  static Changes labelsOf(Part p) { return {1u << partIndex(p), false, false, false, false}; }
+  static Changes modelOnly() { return {0, false, false, false, true}; }
+  static Changes everything() { return {(1u << kPartCount) - 1, true, true, true, true}; }
 };
 
 // The state commands edit: the project plus the file it belongs to (opening a file is undoable, and undoing it
-// must also bring back the path that Save writes to).
+// must also bring back the path that Save writes to), and the 3D model built from it.
 struct EditableState {
   Project project;
   std::filesystem::path filePath;  // the *.fishproj this state was loaded from or saved to; empty when none
+  // The model stage. modelParams are what "Build 3D model" uses; once a model exists, model->params == modelParams
+  // (every command that changes one changes both).
+  std::optional<FishModel> model;
+  ModelParams modelParams;
+  std::filesystem::path modelPath;  // the *.glb the model was opened from or saved to; empty when none
 };
 
 class Command {

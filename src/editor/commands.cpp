@@ -41,6 +41,14 @@ std::size_t approxBytes(const Project& p) {
   return n;
 }
 
+std::size_t approxBytes(const FishModel& m) {
+  auto splineBytes = [](const ClosedBSpline& c) { return c.control.capacity() * sizeof(glm::dvec2); };
+  std::size_t n = sizeof(FishModel) + splineBytes(m.bodyOutline) + bytesOf(m.bodyTexture);
+  for (const BodySection& s : m.sections) n += sizeof(BodySection) + splineBytes(s.shape);
+  for (const FinModel& f : m.fins) n += sizeof(FinModel) + splineBytes(f.outline) + bytesOf(f.texture);
+  return n;
+}
+
 // --- AddStrokeCommand
 
 AddStrokeCommand::AddStrokeCommand(Part part, Stroke stroke) : m_part(part), m_stroke(std::move(stroke)) {}
@@ -122,17 +130,63 @@ void SetIterationsCommand::revert(EditableState& s) { std::swap(s.project.segmen
 // --- ReplaceProjectCommand
 
 ReplaceProjectCommand::ReplaceProjectCommand(Project project, std::filesystem::path filePath, std::string label)
-    : m_other{std::move(project), std::move(filePath)}, m_label(std::move(label)) {}
+    : m_other{std::move(project), std::move(filePath), std::nullopt, ModelParams{}, {}}, m_label(std::move(label)) {}
 
-void ReplaceProjectCommand::swapIn(EditableState& s) {
-  std::swap(s.project, m_other.project);
-  std::swap(s.filePath, m_other.filePath);
-}
+ReplaceProjectCommand::ReplaceProjectCommand(EditableState state, std::string label)
+    : m_other(std::move(state)), m_label(std::move(label)) {}
+
+void ReplaceProjectCommand::swapIn(EditableState& s) { std::swap(s, m_other); }
 void ReplaceProjectCommand::apply(EditableState& s) { swapIn(s); }
 void ReplaceProjectCommand::revert(EditableState& s) { swapIn(s); }
 
 std::size_t ReplaceProjectCommand::byteSize() const {
-  return sizeof(*this) + approxBytes(m_other.project) + m_label.capacity();
+  return sizeof(*this) + approxBytes(m_other.project) + (m_other.model ? approxBytes(*m_other.model) : 0) +
+         m_label.capacity();
+}
+
+// --- ReplaceModelCommand
+
+ReplaceModelCommand::ReplaceModelCommand(std::optional<FishModel> model, ModelParams params, std::string label)
+    : m_model(std::move(model)), m_params(std::move(params)), m_label(std::move(label)) {}
+
+void ReplaceModelCommand::swapIn(EditableState& s) {
+  std::swap(s.model, m_model);
+  std::swap(s.modelParams, m_params);
+}
+
+std::size_t ReplaceModelCommand::byteSize() const {
+  return sizeof(*this) + (m_model ? approxBytes(*m_model) : 0) + m_label.capacity();
+}
+
+// --- SetSectionsCommand
+
+SetSectionsCommand::SetSectionsCommand(int first, std::vector<BodySection> sections, std::vector<double> finDepths,
+                                       std::string label)
+    : m_first(first), m_sections(std::move(sections)), m_finDepths(std::move(finDepths)), m_label(std::move(label)) {}
+
+void SetSectionsCommand::swapIn(EditableState& s) {
+  if (!s.model || m_first < 0 || m_first + m_sections.size() > s.model->sections.size() ||
+      m_finDepths.size() != s.model->fins.size())
+    throw Error(ExitCode::Software, "undo: section edit out of step with the model");
+  for (std::size_t i = 0; i < m_sections.size(); ++i) std::swap(s.model->sections[m_first + i], m_sections[i]);
+  for (std::size_t i = 0; i < m_finDepths.size(); ++i) std::swap(s.model->fins[i].depth, m_finDepths[i]);
+}
+
+std::size_t SetSectionsCommand::byteSize() const {
+  std::size_t n = sizeof(*this) + m_label.capacity() + m_finDepths.capacity() * sizeof(double);
+  for (const BodySection& b : m_sections) n += sizeof(BodySection) + b.shape.control.capacity() * sizeof(glm::dvec2);
+  return n;
+}
+
+// --- SetFinSettingsCommand
+
+SetFinSettingsCommand::SetFinSettingsCommand(int fin, FinSettings settings, std::string label)
+    : m_fin(fin), m_settings(settings), m_label(std::move(label)) {}
+
+void SetFinSettingsCommand::swapIn(EditableState& s) {
+  if (!s.model || m_fin < 0 || m_fin >= static_cast<int>(s.model->fins.size()))
+    throw Error(ExitCode::Software, "undo: fin edit out of step with the model");
+  std::swap(s.model->fins[m_fin].settings, m_settings);
 }
 
 }  // namespace fish::editor

@@ -7,6 +7,7 @@
 
 #include "editor/command.h"
 #include "geom/contour.h"
+#include "geom/fish_model.h"
 #include "geom/image.h"
 #include "geom/part.h"
 #include "geom/strokes.h"
@@ -16,6 +17,7 @@ namespace fish::editor {
 // Approximate heap bytes of project data (for history accounting).
 std::size_t approxBytes(const PartState& s);
 std::size_t approxBytes(const Project& p);
+std::size_t approxBytes(const FishModel& m);
 
 // The derived data GrabCut produces for one part (see seg::segmentProjectPart). All photo size, or all empty.
 struct SegmentationResult {
@@ -91,10 +93,12 @@ class SetIterationsCommand final : public Command {
   int m_value;  // the value not currently in the project
 };
 
-// Replaces the whole project and its file path: "Open photo", "Open project".
+// Replaces the whole editable state (project, its file path, and the model stage): "Open photo", "Open project"
+// (no model, default model parameters), "Open model".
 class ReplaceProjectCommand final : public Command {
  public:
   ReplaceProjectCommand(Project project, std::filesystem::path filePath, std::string label);
+  ReplaceProjectCommand(EditableState state, std::string label);
   void apply(EditableState& s) override;
   void revert(EditableState& s) override;
   std::string label() const override { return m_label; }
@@ -104,6 +108,64 @@ class ReplaceProjectCommand final : public Command {
  private:
   void swapIn(EditableState& s);
   EditableState m_other;  // the state not currently in the document
+  std::string m_label;
+};
+
+// --- model stage
+
+// Replaces the model and the model parameters together: "Build 3D model", each parameter slider (the model is
+// rebuilt from the new parameters before the command is made), "Clear model". One undo step each.
+class ReplaceModelCommand final : public Command {
+ public:
+  ReplaceModelCommand(std::optional<FishModel> model, ModelParams params, std::string label);
+  void apply(EditableState& s) override { swapIn(s); }
+  void revert(EditableState& s) override { swapIn(s); }
+  std::string label() const override { return m_label; }
+  std::size_t byteSize() const override;
+  Changes changes() const override { return Changes::modelOnly(); }
+
+ private:
+  void swapIn(EditableState& s);
+  std::optional<FishModel> m_model;  // the values not currently in the state
+  ModelParams m_params;
+  std::string m_label;
+};
+
+// Cross-section shapes plus the paired fins' depths that follow them (what fish::moveSectionControlPoint changes):
+// one whole control-point drag is one of these. Holds only sections [first, first + sections.size()) and one depth
+// per fin, so a drag's undo step is a few KiB, not a copy of the model's textures. Throws fish::Error(Software) on
+// apply when the model has no such sections or a different fin count (the history is out of step).
+class SetSectionsCommand final : public Command {
+ public:
+  SetSectionsCommand(int first, std::vector<BodySection> sections, std::vector<double> finDepths, std::string label);
+  void apply(EditableState& s) override { swapIn(s); }
+  void revert(EditableState& s) override { swapIn(s); }
+  std::string label() const override { return m_label; }
+  std::size_t byteSize() const override;
+  Changes changes() const override { return Changes::modelOnly(); }
+
+ private:
+  void swapIn(EditableState& s);
+  int m_first;
+  std::vector<BodySection> m_sections;  // values not currently in the model
+  std::vector<double> m_finDepths;
+  std::string m_label;
+};
+
+// Placement of one fin (the along / up / opening / tilt sliders; one command per slider drag).
+class SetFinSettingsCommand final : public Command {
+ public:
+  SetFinSettingsCommand(int fin, FinSettings settings, std::string label);
+  void apply(EditableState& s) override { swapIn(s); }
+  void revert(EditableState& s) override { swapIn(s); }
+  std::string label() const override { return m_label; }
+  std::size_t byteSize() const override { return sizeof(*this) + m_label.capacity(); }
+  Changes changes() const override { return Changes::modelOnly(); }
+
+ private:
+  void swapIn(EditableState& s);
+  int m_fin;
+  FinSettings m_settings;  // the value not currently in the model
   std::string m_label;
 };
 

@@ -119,6 +119,28 @@ cv::Mat neutraliseOccupied(const cv::Mat& img, const LabelMap& labels, const Mas
   return out;
 }
 
+// After the opening, a bridged piece may fall apart into crumbs; pieces that miss the marks and are smaller than a
+// twentieth of the part (at least 32 px) are dropped.
+void dropSmallBridgedPieces(Mask& out, const LabelMap& labels) {
+  const cv::Mat m(out.height, out.width, CV_8U, out.data.data());
+  cv::Mat comp, stats, centroids;
+  const int n = cv::connectedComponentsWithStats(m, comp, stats, centroids, 8, CV_32S);
+  if (n <= 2) return;
+  std::vector<char> marked(static_cast<std::size_t>(n), 0);
+  int total = 0;
+  for (int c = 1; c < n; ++c) total += stats.at<int>(c, cv::CC_STAT_AREA);
+  for (int y = 0; y < labels.height; ++y)
+    for (int x = 0; x < labels.width; ++x)
+      if (labels.at(x, y) == Label::Foreground) marked[static_cast<std::size_t>(comp.at<int>(y, x))] = 1;
+  const int minArea = std::max(32, total / 20);
+  for (int y = 0; y < out.height; ++y)
+    for (int x = 0; x < out.width; ++x) {
+      const int c = comp.at<int>(y, x);
+      if (c > 0 && !marked[static_cast<std::size_t>(c)] && stats.at<int>(c, cv::CC_STAT_AREA) < minArea)
+        out.set(x, y, false);
+    }
+}
+
 }  // namespace
 
 Mask grabCutPart(const Image& photo, const LabelMap& labels, const Mask& occupied, const GrabCutOptions& options,
@@ -241,20 +263,37 @@ Mask grabCutPart(const Image& photo, const LabelMap& labels, const Mask& occupie
     for (int y = 0; y < comp.rows; ++y)
       for (int x = 0; x < comp.cols; ++x) {
         const int c = comp.at<int>(y, x);
-        if (c > 0 && reach.at<std::uint8_t>(y, x)) keep[static_cast<std::size_t>(c)] = 1;
+        if (c > 0 && reach.at<std::uint8_t>(y, x) && !keep[static_cast<std::size_t>(c)])
+          keep[static_cast<std::size_t>(c)] = 2;
       }
+  }
+  // Pieces kept only through the bridge lose their thin strands (a drawn outline running along another part is not
+  // a fin): only what survives an opening with a 5 px disc stays.
+  cv::Mat solid;
+  cv::morphologyEx(fg, solid, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(5, 5)));
+  // A solid part (the body) loses thin strands everywhere: opened with a disc of that radius, marks kept.
+  cv::Mat body;
+  if (options.openingRadius > 0) {
+    const int d = 2 * options.openingRadius + 1;
+    cv::morphologyEx(fg, body, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(d, d)));
+    body |= (gc == cv::GC_FGD);
   }
   Mask out(photo.width, photo.height);
   std::size_t area = 0;
   for (int y = 0; y < labels.height; ++y) {
     const int* r = comp.ptr<int>(y);
-    for (int x = 0; x < labels.width; ++x)
-      if (r[x] > 0 && keep[static_cast<std::size_t>(r[x])]) {
+    const std::uint8_t* sol = solid.ptr<std::uint8_t>(y);
+    const std::uint8_t* bod = body.empty() ? nullptr : body.ptr<std::uint8_t>(y);
+    for (int x = 0; x < labels.width; ++x) {
+      const char k = r[x] > 0 ? keep[static_cast<std::size_t>(r[x])] : 0;
+      if ((k == 1 || (k == 2 && sol[x])) && (!bod || bod[x])) {
         out.set(x, y, true);
         ++area;
       }
+    }
   }
   if (area == 0) throw Error(ExitCode::DataErr, "GrabCut result is empty: add foreground strokes inside the part");
+  dropSmallBridgedPieces(out, labels);
   return out;
 }
 
@@ -280,7 +319,11 @@ void segmentProjectPart(Project& project, Part p, const GrabCutOptions& options,
     throw Error(ExitCode::DataErr, std::string(partName(p)) + ": no strokes; paint foreground (red) on the part first");
   Mask mask;
   try {
-    mask = grabCutPart(project.photo, project.labels(p), project.occupiedExcept(p), options, cancel, progress);
+    GrabCutOptions opt = options;
+    // The body is one solid blob: strands a few pixels wide along it (a drawing's outline, a fin's edge) would
+    // become spurious slivers of the lofted body. Fins keep their thin rays and lobes.
+    if (p == Part::Body && opt.openingRadius < 0) opt.openingRadius = 2;
+    mask = grabCutPart(project.photo, project.labels(p), project.occupiedExcept(p), opt, cancel, progress);
   } catch (const Error& e) {
     throw Error(e.code(), std::string(partName(p)) + ": " + e.what());
   }

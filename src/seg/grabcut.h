@@ -20,6 +20,9 @@ struct GrabCutOptions {
   // Pieces of the result that miss the foreground marks are dropped unless they are this close (in pixels, through
   // other parts' pixels) to a kept piece; 0 keeps only pieces that touch the marks.
   int bridgeThroughParts = 30;
+  // Radius of a morphological opening of the result (removes strands up to about twice as wide); 0 = none,
+  // -1 = the part's default (segmentProjectPart: 2 for the body, none for fins; grabCutPart: none).
+  int openingRadius = -1;
 };
 
 // Progress callback: fraction done in [0, 1]. Cancellation is polled between GrabCut iterations.

@@ -3,6 +3,8 @@
 // body mask `segment` gives; bad inputs give the right exit code and leave no output behind.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <sys/wait.h>
 
 #include <algorithm>
@@ -84,8 +86,9 @@ std::string partArgs(const fs::path& dir, std::vector<std::string>* names = null
   return args;
 }
 
+// Per process: CTest runs each discovered test in its own process, several at once (ctest -j).
 fs::path scratchDir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("fish_model_cli_" + name);
+  const fs::path d = fs::temp_directory_path() / ("fish_model_cli_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(d);
   fs::create_directories(d);
   return d;
