@@ -1,5 +1,7 @@
 #include "json_util.h"
 
+#include <cmath>
+
 #include <utility>
 #include <vector>
 
@@ -156,6 +158,76 @@ bool parseJsonTracked(std::string_view text, json& out, JsonParseError& error, J
     return true;
   error = parser.error();
   return false;
+}
+
+std::string numberText(double v) {
+  if (std::isnan(v)) return "NaN";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  return nlohmann::json(v).dump();
+}
+
+std::string describe(const nlohmann::json& j) {
+  if (j.is_string()) return "the string " + quote(j.get_ref<const std::string&>());
+  if (j.is_number_float()) return numberText(j.get<double>());
+  if (j.is_number() || j.is_boolean() || j.is_null()) return j.dump();
+  return std::string("an ") + j.type_name();  // "an object", "an array"
+}
+
+void JsonFields::fail(const std::string& where, const std::string& msg) const {
+  throw Error(m_code, m_what + ": " + (where.empty() ? msg : where + " " + msg));
+}
+
+const nlohmann::json& JsonFields::need(const nlohmann::json& obj, const char* key, const std::string& where) const {
+  auto it = obj.find(key);
+  if (it == obj.end()) fail(where.empty() ? std::string(key) : where + "." + key, "is missing");
+  return *it;
+}
+
+void JsonFields::onlyKeys(const nlohmann::json& obj, std::initializer_list<std::string_view> keys,
+                          const std::string& where) const {
+  for (const auto& item : obj.items()) {
+    bool known = false;
+    for (std::string_view k : keys) known = known || item.key() == k;
+    if (!known) fail(where, "has unknown field " + quote(item.key()));
+  }
+}
+
+const nlohmann::json& JsonFields::object(const nlohmann::json& j, const std::string& where) const {
+  if (!j.is_object()) fail(where, "must be an object, got " + describe(j));
+  return j;
+}
+
+const nlohmann::json& JsonFields::array(const nlohmann::json& j, const std::string& where) const {
+  if (!j.is_array()) fail(where, "must be an array, got " + describe(j));
+  return j;
+}
+
+bool JsonFields::boolean(const nlohmann::json& j, const std::string& where) const {
+  if (!j.is_boolean()) fail(where, "must be true or false, got " + describe(j));
+  return j.get<bool>();
+}
+
+std::string JsonFields::string(const nlohmann::json& j, const std::string& where) const {
+  if (!j.is_string()) fail(where, "must be a string, got " + describe(j));
+  return j.get<std::string>();
+}
+
+std::int64_t JsonFields::integer(const nlohmann::json& j, const std::string& where, std::int64_t lo,
+                                 std::int64_t hi) const {
+  const std::string range = "an integer in " + std::to_string(lo) + ".." + std::to_string(hi);
+  if (!j.is_number_integer()) fail(where, "must be " + range + ", got " + describe(j));
+  if (j.is_number_unsigned() && j.get<std::uint64_t>() > static_cast<std::uint64_t>(hi))
+    fail(where, "must be " + range + ", got " + j.dump());
+  const std::int64_t v = j.get<std::int64_t>();
+  if (v < lo || v > hi) fail(where, "must be " + range + ", got " + j.dump());
+  return v;
+}
+
+double JsonFields::number(const nlohmann::json& j, const std::string& where) const {
+  if (!j.is_number()) fail(where, "must be a number, got " + describe(j));
+  const double v = j.get<double>();
+  if (!std::isfinite(v)) fail(where, "must be a finite number, got " + numberText(v));
+  return v;
 }
 
 }  // namespace fish::io::detail

@@ -2,11 +2,15 @@
 // JSON helpers shared by the io loaders (project files, model files). Internal to fish_io: callers outside src/io
 // speak fish types, not nlohmann::json.
 #include <cstddef>
+#include <cstdint>
+#include <initializer_list>
 #include <limits>
 #include <string>
 #include <string_view>
 
 #include <nlohmann/json.hpp>
+
+#include "geom/error.h"
 
 namespace fish::io::detail {
 
@@ -36,5 +40,36 @@ struct JsonParseError {
 // later, recursive consumers (tinygltf copies every "extras" recursively) can be handed. Returns false and fills
 // `error` when the text is not valid JSON or exceeds a limit.
 bool parseJsonTracked(std::string_view text, nlohmann::json& out, JsonParseError& error, JsonLimits limits = {});
+
+// A number for a message: NaN and infinities spelled out, others as JSON writes them.
+std::string numberText(double v);
+
+// A value from a file, described for a message: strings quoted and cut short, numbers as written, other values by
+// type (an object could be megabytes long).
+std::string describe(const nlohmann::json& j);
+
+// Type-checked access to the fields of a JSON document read from a file. `where` is the JSON path of the value
+// ("parts.body.strokes[2].radius"); every failure throws fish::Error(code, "<what>: <where> <problem>"), so each
+// message names the file and exactly which value is wrong. The loaders of project and model files derive from it.
+class JsonFields {
+ public:
+  JsonFields(std::string what, ExitCode code) : m_what(sanitizeLine(std::move(what))), m_code(code) {}
+
+  [[noreturn]] void fail(const std::string& where, const std::string& msg) const;
+  // obj[key]; "<where>.<key> is missing" (just "<key>" at the top level, where `where` is empty) when absent.
+  const nlohmann::json& need(const nlohmann::json& obj, const char* key, const std::string& where) const;
+  void onlyKeys(const nlohmann::json& obj, std::initializer_list<std::string_view> keys,
+                const std::string& where) const;
+  const nlohmann::json& object(const nlohmann::json& j, const std::string& where) const;
+  const nlohmann::json& array(const nlohmann::json& j, const std::string& where) const;
+  bool boolean(const nlohmann::json& j, const std::string& where) const;
+  std::string string(const nlohmann::json& j, const std::string& where) const;
+  std::int64_t integer(const nlohmann::json& j, const std::string& where, std::int64_t lo, std::int64_t hi) const;
+  double number(const nlohmann::json& j, const std::string& where) const;  // any finite number
+
+ protected:
+  std::string m_what;
+  ExitCode m_code;
+};
 
 }  // namespace fish::io::detail

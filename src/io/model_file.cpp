@@ -31,6 +31,8 @@ namespace {
 using json = nlohmann::json;
 using Bytes = std::vector<std::uint8_t>;
 using detail::quote;
+using detail::describe;
+using detail::numberText;
 using detail::sanitizeLine;
 
 // ---------------------------------------------------------------------------------------------------------------
@@ -72,22 +74,9 @@ std::string hex32(std::uint32_t v) {
   return buf;
 }
 
-std::string numberText(double v) {
-  if (std::isnan(v)) return "NaN";
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  return json(v).dump();
-}
 
 bool isFin(Part p) { return p != Part::Body; }
 
-// A value from the file, described for a message: strings quoted and cut short, numbers as written, other values
-// by type (an object could be megabytes long).
-std::string describe(const json& j) {
-  if (j.is_string()) return "the string " + quote(j.get_ref<const std::string&>());
-  if (j.is_number_float()) return numberText(j.get<double>());
-  if (j.is_number() || j.is_boolean() || j.is_null()) return j.dump();
-  return std::string("an ") + j.type_name();
-}
 
 // ---------------------------------------------------------------------------------------------------------------
 // Reading asset.extras.fishmodel. Every access is type-checked and `where` is the JSON path of the value, so each
@@ -99,15 +88,11 @@ struct ImageSource {
   const tinygltf::Model* gltf = nullptr;
 };
 
-class ModelReader {
+class ModelReader : private detail::JsonFields {
  public:
   // `what` starts every message: the file name when loading, "cannot save model" when checking before a save.
   ModelReader(std::string what, ExitCode code, ImageSource images)
-      : m_what(std::move(what)), m_code(code), m_images(images) {}
-
-  [[noreturn]] void fail(const std::string& where, const std::string& msg) const {
-    throw Error(m_code, m_what + ": " + (where.empty() ? msg : where + " " + msg));
-  }
+      : JsonFields(std::move(what), code), m_images(images) {}
 
   FishModel read(const json& fm) {
     const std::string r = k_root;
@@ -142,59 +127,11 @@ class ModelReader {
   }
 
  private:
-  std::string m_what;
-  ExitCode m_code;
   ImageSource m_images;
   int m_width = 0, m_height = 0;
 
-  const json& need(const json& obj, const char* key, const std::string& where) const {
-    auto it = obj.find(key);
-    if (it == obj.end()) fail(where + "." + key, "is missing");
-    return *it;
-  }
-
-  void onlyKeys(const json& obj, std::initializer_list<std::string_view> keys, const std::string& where) const {
-    for (const auto& item : obj.items()) {
-      bool known = false;
-      for (std::string_view k : keys) known = known || item.key() == k;
-      if (!known) fail(where, "has unknown field " + quote(item.key()));
-    }
-  }
-
-  const json& object(const json& j, const std::string& where) const {
-    if (!j.is_object()) fail(where, "must be an object, got " + describe(j));
-    return j;
-  }
-
-  const json& array(const json& j, const std::string& where) const {
-    if (!j.is_array()) fail(where, "must be an array, got " + describe(j));
-    return j;
-  }
-
-  bool boolean(const json& j, const std::string& where) const {
-    if (!j.is_boolean()) fail(where, "must be true or false, got " + describe(j));
-    return j.get<bool>();
-  }
-
-  int integer(const json& j, const std::string& where, std::int64_t lo, std::int64_t hi) const {
-    const std::string range = "an integer in " + std::to_string(lo) + ".." + std::to_string(hi);
-    if (!j.is_number_integer()) fail(where, "must be " + range + ", got " + describe(j));
-    if (j.is_number_unsigned() && j.get<std::uint64_t>() > static_cast<std::uint64_t>(hi))
-      fail(where, "must be " + range + ", got " + j.dump());
-    const std::int64_t v = j.get<std::int64_t>();
-    if (v < lo || v > hi) fail(where, "must be " + range + ", got " + j.dump());
-    return static_cast<int>(v);
-  }
-
   // Any finite number (JSON cannot spell NaN or Inf, but a value can still be out of a double's range when it
   // comes from somewhere else than our parser, and the writer checks its own doubles here).
-  double number(const json& j, const std::string& where) const {
-    if (!j.is_number()) fail(where, "must be a number, got " + describe(j));
-    const double v = j.get<double>();
-    if (!std::isfinite(v)) fail(where, "must be a finite number, got " + numberText(v));
-    return v;
-  }
-
   double nonNegative(const json& j, const std::string& where) const {
     const double v = number(j, where);
     if (v < 0) fail(where, "must be >= 0, got " + numberText(v));

@@ -25,6 +25,8 @@ using json = nlohmann::json;
 using Bytes = std::vector<std::uint8_t>;
 using detail::quote;
 using detail::sanitizeLine;
+using detail::describe;
+using detail::JsonFields;
 using detail::stripJsonId;
 
 constexpr std::string_view k_format = "fishmodel-project";
@@ -150,13 +152,9 @@ namespace {
 // Loading. Every access is type-checked; `where` is the JSON path of the value ("parts.body.strokes[2].radius")
 // so each message says exactly which value is wrong.
 
-class ProjectReader {
+class ProjectReader : private JsonFields {
  public:
-  explicit ProjectReader(std::string what) : m_what(sanitizeLine(std::move(what))) {}
-
-  [[noreturn]] void fail(const std::string& where, const std::string& msg) const {
-    throw Error(ExitCode::DataErr, m_what + ": " + (where.empty() ? msg : where + " " + msg));
-  }
+  explicit ProjectReader(std::string what) : JsonFields(std::move(what), ExitCode::DataErr) {}
 
   Project read(const json& root) {
     if (!root.is_object()) fail("", "is not a project file (the top level is not a JSON object)");
@@ -197,54 +195,8 @@ class ProjectReader {
   }
 
  private:
-  std::string m_what;
   int m_width = 0;
   int m_height = 0;
-
-  static std::string describe(const json& j) {
-    if (j.is_string()) return "the string " + quote(j.get_ref<const std::string&>());
-    if (j.is_number() || j.is_boolean() || j.is_null()) return j.dump();
-    return std::string("a ") + j.type_name();
-  }
-
-  const json& need(const json& obj, const char* key, const std::string& where) const {
-    auto it = obj.find(key);
-    if (it == obj.end()) fail(where.empty() ? std::string(key) : where + "." + key, "is missing");
-    return *it;
-  }
-
-  void onlyKeys(const json& obj, std::initializer_list<std::string_view> keys, const std::string& where) const {
-    for (const auto& item : obj.items()) {
-      bool known = false;
-      for (std::string_view k : keys) known = known || item.key() == k;
-      if (!known) fail(where, "has unknown field " + quote(item.key()));
-    }
-  }
-
-  const json& object(const json& j, const std::string& where) const {
-    if (!j.is_object()) fail(where, "must be an object, got " + describe(j));
-    return j;
-  }
-
-  const json& array(const json& j, const std::string& where) const {
-    if (!j.is_array()) fail(where, "must be an array, got " + describe(j));
-    return j;
-  }
-
-  std::string string(const json& j, const std::string& where) const {
-    if (!j.is_string()) fail(where, "must be a string, got " + describe(j));
-    return j.get<std::string>();
-  }
-
-  std::int64_t integer(const json& j, const std::string& where, std::int64_t lo, std::int64_t hi) const {
-    const std::string range = "an integer in " + std::to_string(lo) + ".." + std::to_string(hi);
-    if (!j.is_number_integer()) fail(where, "must be " + range + ", got " + describe(j));
-    if (j.is_number_unsigned() && j.get<std::uint64_t>() > static_cast<std::uint64_t>(hi))
-      fail(where, "must be " + range + ", got " + j.dump());
-    std::int64_t v = j.get<std::int64_t>();
-    if (v < lo || v > hi) fail(where, "must be " + range + ", got " + j.dump());
-    return v;
-  }
 
   // A coordinate or radius stored as float: finite and representable (1e39 would become inf as a float).
   float floatValue(const json& j, const std::string& where) const {
