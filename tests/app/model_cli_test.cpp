@@ -20,6 +20,7 @@
 
 #include "geom/image.h"
 #include "seg/image_io.h"
+#include "support/test_support.h"
 
 namespace fs = std::filesystem;
 using namespace fish;
@@ -64,15 +65,6 @@ Result run(const std::string& args, const fs::path& scratch) {
 
 const char* const k_partOrder[] = {"body", "dorsal", "adipose", "caudal", "anal", "pelvic", "pectoral"};
 
-// Every fish folder of FISH_DATA_DIR (those with a photo), sorted.
-std::vector<std::string> fishNames() {
-  std::vector<std::string> names;
-  std::error_code ec;
-  for (const auto& e : fs::directory_iterator(FISH_DATA_DIR, ec))
-    if (e.is_directory() && fs::exists(e.path() / "photo.png")) names.push_back(e.path().filename().string());
-  std::sort(names.begin(), names.end());
-  return names;
-}
 
 // --part arguments for every scribble of a fish folder, body first, then the fins in the canonical order.
 std::string partArgs(const fs::path& dir, std::vector<std::string>* names = nullptr) {
@@ -151,7 +143,7 @@ TEST_P(ModelCliFish, BuildThenRenderSilhouetteMatchesTheMasks) {
   fs::remove_all(tmp);
 }
 
-INSTANTIATE_TEST_SUITE_P(SharedPhotos, ModelCliFish, ::testing::ValuesIn(fishNames()),
+INSTANTIATE_TEST_SUITE_P(SharedPhotos, ModelCliFish, ::testing::ValuesIn(test::sharedFishNames()),
                          [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
 
 // One model shared by the cases below: clownfish, body + caudal (quick to build).

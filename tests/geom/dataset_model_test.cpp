@@ -12,20 +12,13 @@
 #include "geom/model_builder.h"
 #include "seg/grabcut.h"
 #include "seg/image_io.h"
+#include "support/test_support.h"
 
 namespace fs = std::filesystem;
 using namespace fish;
 
 namespace {
 
-std::vector<std::string> fishNames() {
-  std::vector<std::string> out;
-  std::error_code ec;
-  for (const auto& e : fs::directory_iterator(FISH_DATA_DIR, ec))
-    if (e.is_directory() && fs::exists(e.path() / "fish_mask.png")) out.push_back(e.path().filename().string());
-  std::sort(out.begin(), out.end());
-  return out;
-}
 
 class TruthMaskModel : public ::testing::TestWithParam<std::string> {};
 
@@ -51,7 +44,7 @@ TEST_P(TruthMaskModel, HeadDirectionAndClosedMesh) {
               m.sections.size());
 }
 
-INSTANTIATE_TEST_SUITE_P(SharedFish, TruthMaskModel, ::testing::ValuesIn(fishNames()),
+INSTANTIATE_TEST_SUITE_P(SharedFish, TruthMaskModel, ::testing::ValuesIn(test::sharedFishNames("fish_mask.png")),
                          [](const auto& info) { return info.param; });
 
 // Segmented parts (GrabCut with the user scribbles): the caudal fin decides the head; fins attach.

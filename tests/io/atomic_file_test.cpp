@@ -1,4 +1,5 @@
 #include "io/atomic_file.h"
+#include "support/test_support.h"
 
 #include <sys/stat.h>
 
@@ -23,18 +24,7 @@ using test::ScratchDir;
 using test::writeText;
 
 // Expects `f` to throw fish::Error with `code` and a one-line message containing each of `parts`.
-template <class F>
-void expectError(F&& f, ExitCode code, std::initializer_list<std::string> parts) {
-  try {
-    f();
-    ADD_FAILURE() << "no exception";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), code) << e.what();
-    std::string msg = e.what();
-    EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
-    for (const std::string& p : parts) EXPECT_NE(msg.find(p), std::string::npos) << "'" << p << "' not in: " << msg;
-  }
-}
+using fish::test::expectError;
 
 TEST(AtomicFile, CreatesFileWithContentAndMode0644) {
   ScratchDir dir;

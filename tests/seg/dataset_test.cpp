@@ -9,20 +9,13 @@
 #include "geom/error.h"
 #include "seg/grabcut.h"
 #include "seg/image_io.h"
+#include "support/test_support.h"
 
 namespace fs = std::filesystem;
 using namespace fish;
 
 namespace {
 
-std::vector<std::string> fishNames() {
-  std::vector<std::string> out;
-  std::error_code ec;
-  for (const auto& e : fs::directory_iterator(FISH_DATA_DIR, ec))
-    if (e.is_directory() && fs::exists(e.path() / "photo.png")) out.push_back(e.path().filename().string());
-  std::sort(out.begin(), out.end());
-  return out;
-}
 
 class DatasetTest : public ::testing::TestWithParam<std::string> {};
 
@@ -68,7 +61,7 @@ TEST_P(DatasetTest, UnionMatchesTruthAndPartsAreDisjoint) {
   EXPECT_GE(score, 0.97);
 }
 
-INSTANTIATE_TEST_SUITE_P(Fish, DatasetTest, ::testing::ValuesIn(fishNames()),
+INSTANTIATE_TEST_SUITE_P(Fish, DatasetTest, ::testing::ValuesIn(test::sharedFishNames()),
                          [](const auto& info) { return info.param; });
 
 }  // namespace

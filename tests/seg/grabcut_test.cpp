@@ -5,6 +5,7 @@
 #include <random>
 
 #include "geom/error.h"
+#include "support/test_support.h"
 #include "seg/grabcut.h"
 
 using namespace fish;
@@ -36,16 +37,7 @@ Scene discScene(int w, int h, float cx, float cy, float r, bool square = false) 
 
 LabelMap marks(int w, int h, std::vector<Stroke> strokes) { return rasterizeStrokes(w, h, {}, strokes); }
 
-template <class F>
-void expectError(F&& f, ExitCode code, const std::string& needle) {
-  try {
-    f();
-    ADD_FAILURE() << "no error thrown (expected: " << needle << ")";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), code) << e.what();
-    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-  }
-}
+using test::expectError;
 
 class GrabCutModes : public ::testing::TestWithParam<bool> {};
 

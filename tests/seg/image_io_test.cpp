@@ -5,6 +5,7 @@
 #include <fstream>
 
 #include "geom/error.h"
+#include "support/test_support.h"
 #include "seg/image_io.h"
 
 using namespace fish;
@@ -12,17 +13,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// Expects fish::Error with `code` whose message contains `needle`.
-template <class F>
-void expectError(F&& f, ExitCode code, const std::string& needle) {
-  try {
-    f();
-    ADD_FAILURE() << "no error thrown (expected: " << needle << ")";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), code) << e.what();
-    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-  }
-}
+using test::expectError;
 
 std::vector<std::uint8_t> pngHeaderOnly(std::uint32_t w, std::uint32_t h) {
   std::vector<std::uint8_t> b = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n', 0, 0, 0, 13, 'I', 'H', 'D', 'R'};
