@@ -13,5 +13,7 @@ fish_add_gtest(model_cli_tests
   SOURCES model_cli_test.cpp
   LIBS fish_seg fish_geom nlohmann_json::nlohmann_json
   LABELS model)
-target_compile_definitions(model_cli_tests PRIVATE FISHMODEL_EXE="$<TARGET_FILE:fishmodel>")
+# Each fish's .glb also goes through the Khronos validator (node; FISH_NODE_EXECUTABLE is found in tests/io).
+target_compile_definitions(model_cli_tests PRIVATE FISHMODEL_EXE="$<TARGET_FILE:fishmodel>"
+  FISH_NODE_EXECUTABLE="${FISH_NODE_EXECUTABLE}")
 add_dependencies(model_cli_tests fishmodel)

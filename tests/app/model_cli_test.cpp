@@ -108,6 +108,13 @@ TEST_P(ModelCliFish, BuildThenRenderSilhouetteMatchesTheMasks) {
   EXPECT_GE(j["spline_fit"]["max"].get<double>(), j["spline_fit"]["mean"].get<double>());
   EXPECT_GT(j["seconds"].get<double>(), 0.0);
   ASSERT_TRUE(fs::exists(model));
+  {
+    // 0 errors from the Khronos validator (warnings and infos allowed); fails, never skips, without node.
+    const std::string cmd = quote(std::string(FISH_NODE_EXECUTABLE)) + " " +
+                            quote(fs::path(FISH_SOURCE_DIR) / "tests" / "io" / "gltf_validate.mjs") + " " +
+                            quote(model) + " > " + quote(tmp / "validator.txt") + " 2>&1";
+    EXPECT_EQ(std::system(cmd.c_str()), 0) << slurp(tmp / "validator.txt");
+  }
 
   const Mask truth = seg::loadMask(dir / "fish_mask.png");
   r = run("render " + quote(model) + " -o " + quote(tmp / "sil.png") + " --silhouette", tmp);
