@@ -2,13 +2,15 @@
 # Makes docs/editor.png (or the path given): the editor on the bundled sample under its own Xvfb, driven only through
 # its keyboard shortcuts with xdotool, the way a user would: for body, caudal, anal and pelvic, select the part
 # (keys 1-7), File > Import scribble (Ctrl+I, Enter accepts the suggested data/sample/scribble_<part>.png), then
-# Segment all (Ctrl+Shift+Enter), and capture the window with ImageMagick's `import`.
+# Segment all (Ctrl+Shift+Enter), and capture the window with ImageMagick's `import`. Then Build 3D model (Ctrl+B,
+# which opens the model stage) and a second capture, docs/editor_model.png (or MODEL_OUTPUT.png).
 #
-# usage: tools/screenshot.sh [OUTPUT.png]      (FISHMODEL=path/to/fishmodel to use a given binary)
+# usage: tools/screenshot.sh [OUTPUT.png [MODEL_OUTPUT.png]]  (FISHMODEL=path/to/fishmodel to use a given binary)
 # Needs: Xvfb, xdotool, ImageMagick (import). Builds fishmodel in build/ when FISHMODEL is not set and it is missing.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 out=${1:-$root/docs/editor.png}
+model_out=${2:-$(dirname "$out")/editor_model.png}
 exe=${FISHMODEL:-$root/build/src/app/fishmodel}
 for tool in Xvfb xdotool import; do
   command -v "$tool" >/dev/null || { echo "screenshot.sh: $tool is not installed" >&2; exit 69; }
@@ -71,3 +73,11 @@ sleep 1
 mkdir -p "$(dirname "$out")"
 import -window "$wid" "png:$out"
 echo "wrote $out"
+
+xdotool key ctrl+b
+wait_state '"stage":"model","model":true'
+# Pointer over the section panel (bottom left of the model stage), away from the 3D viewport.
+xdotool mousemove --window "$wid" 420 700
+sleep 1
+import -window "$wid" "png:$model_out"
+echo "wrote $model_out"

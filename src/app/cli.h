@@ -20,4 +20,13 @@ extern const char* const k_buildUsage;
 int runRender(std::span<const std::string_view> args);
 extern const char* const k_renderUsage;
 
+// `fishmodel db add MODEL.glb [--name NAME] --db DIR`, `fishmodel db list --db DIR` (cli_db.cpp).
+int runDb(std::span<const std::string_view> args);
+extern const char* const k_dbUsage;
+
+// `fishmodel fit --db DIR --target MASK.png [--method paper|simplex] [--eps E] [--step T] [--iterations N]
+//  [--size WxH] -o OUT.glb`: blend weights fitted to a body mask by GPU silhouette XOR counts (cli_fit.cpp).
+int runFit(std::span<const std::string_view> args);
+extern const char* const k_fitUsage;
+
 }  // namespace fish::cli

@@ -22,10 +22,12 @@ const char* const k_usage =
     "\n"
     "  (no command)         open the editor on the bundled sample photo; without a display, run the headless\n"
     "                       segmentation on the sample into ./fishmodel-sample\n"
-    "  edit PHOTO|PROJECT   open the editor on a photo or a .fishproj project\n"
+    "  edit PHOTO|PROJECT|MODEL  open the editor on a photo, a .fishproj project or a .glb model\n"
     "  segment ...          segment parts headless (fishmodel segment --help)\n"
     "  build ...            segment and build the 3D model into a .glb (fishmodel build --help)\n"
     "  render ...           render a .glb model to a PNG headless (fishmodel render --help)\n"
+    "  db add|list ...      the model database (fishmodel db --help)\n"
+    "  fit ...              fit blend weights of the database to a body mask (fishmodel fit --help)\n"
     "\n"
     "  --help, -h           this text\n"
     "  --version            print the version\n"
@@ -71,9 +73,11 @@ int dispatch(const std::vector<std::string_view>& args) {
   if (cmd == "segment") return fish::cli::runSegment(rest);
   if (cmd == "build") return fish::cli::runBuild(rest);
   if (cmd == "render") return fish::cli::runRender(rest);
+  if (cmd == "db") return fish::cli::runDb(rest);
+  if (cmd == "fit") return fish::cli::runFit(rest);
   if (cmd == "edit") {
     if (!rest.empty() && (rest[0] == "--help" || rest[0] == "-h")) {
-      std::cout << "usage: fishmodel edit PHOTO|PROJECT.fishproj\n\nOpens the editor (needs a display).\n";
+      std::cout << "usage: fishmodel edit PHOTO|PROJECT.fishproj|MODEL.glb\n\nOpens the editor (needs a display).\n";
       return 0;
     }
     if (rest.size() != 1) throw fish::Error(fish::ExitCode::Usage, "edit takes one PHOTO or PROJECT argument");

@@ -17,6 +17,7 @@ add_library(fish_editor STATIC
   path_dialog.cpp
   panels.cpp
   canvas_panel.cpp
+  model_panels.cpp
   editor_app.cpp
   editor_main.cpp)
 target_link_libraries(fish_editor

@@ -11,6 +11,7 @@
 #include "editor/document.h"
 #include "editor/editor_app.h"
 #include "editor/view_math.h"
+#include "geom/section_edit.h"
 
 namespace fish::editor {
 
@@ -99,10 +100,27 @@ void CanvasPanel::drawContent(EditorApp& app) {
     const glm::ivec2 px = glm::max(glm::ivec2(glm::round(m_size * scale)), glm::ivec2(1));
     const gl::CanvasView scaled{m_view.offset * scale.x, m_view.zoom * scale.x};
     gl::CanvasStyle style;
-    style.showMasks = doc.settings.showMasks;
-    style.showStrokes = doc.settings.showStrokes;
+    // The model stage shows the plain photo under the splines: masks and marks belong to segmentation.
+    const bool segmenting = doc.settings.stage == Stage::Segmentation;
+    style.showMasks = doc.settings.showMasks && segmenting;
+    style.showStrokes = doc.settings.showStrokes && segmenting;
     style.maskOpacity = doc.settings.overlayOpacity;
-    texture = renderer.render(px, scaled, style);
+    // Render only when something the picture depends on changed (llvmpipe spends milliseconds on a full-canvas
+    // pass); otherwise the renderer's target still holds the last picture.
+    const RenderKey key{px,
+                        scaled.offset,
+                        scaled.zoom,
+                        style.showMasks,
+                        style.showStrokes,
+                        style.maskOpacity,
+                        m_uploads.photo,
+                        m_uploads.partMap,
+                        m_uploads.labels};
+    if (m_renderedKey != key || m_texture == 0) {
+      m_texture = renderer.render(px, scaled, style);
+      m_renderedKey = key;
+    }
+    texture = m_texture;
   } catch (const std::exception& e) {
     // A GL failure (e.g. a photo larger than the driver's texture limit) is shown, not fatal; it is retried next
     // frame since the upload counters did not advance.
@@ -110,8 +128,7 @@ void CanvasPanel::drawContent(EditorApp& app) {
   }
   {
     // The renderer stores the canvas top row first (texture row 0 = top), so the default UVs show it upright.
-    if (texture != 0)
-      ImGui::Image(reinterpret_cast<ImTextureID>(static_cast<std::uintptr_t>(texture)), toIm(m_size));
+    if (texture != 0) opaqueImage(texture, m_size);
     // An invisible button over the image takes the mouse, so a drag on the canvas is not also a drag of some
     // other widget and keeps going when it leaves the canvas.
     ImGui::SetCursorScreenPos(toIm(m_min));
@@ -147,6 +164,14 @@ void CanvasPanel::handleInput(EditorApp& app, bool hovered, bool activated) {
     if (ImGui::IsMouseClicked(ImGuiMouseButton_Middle) || (space && ImGui::IsMouseClicked(ImGuiMouseButton_Left))) {
       m_drag = Drag::Pan;
       m_dragButton = ImGui::IsMouseClicked(ImGuiMouseButton_Middle) ? ImGuiMouseButton_Middle : ImGuiMouseButton_Left;
+    } else if (doc.settings.stage == Stage::Model) {
+      // The model stage's photo is for looking and picking: a left click selects the section under the cursor.
+      if (ImGui::IsMouseClicked(ImGuiMouseButton_Left) && doc.hasModel() && mouseValid) {
+        const glm::vec2 p = screenToPhoto(mouse) - 0.5f;  // model photo frame: pixel centres at integers
+        const FishModel& m = *doc.model();
+        const double s = m.axis.param(glm::dvec2(p));
+        if (s >= 0.0 && s <= 1.0) doc.settings.currentSection = std::max(0, sectionAt(m, glm::dvec2(p)));
+      }
     } else if (doc.hasPhoto() && !app.busy() &&
                (ImGui::IsMouseClicked(ImGuiMouseButton_Left) || ImGui::IsMouseClicked(ImGuiMouseButton_Right))) {
       m_drag = Drag::Paint;
@@ -199,6 +224,8 @@ void CanvasPanel::drawOverlays(const EditorApp& app, bool hovered) {
     }
   }
 
+  if (doc.settings.showSplines && doc.hasModel()) drawModelSplines(doc, *dl);
+
   if (m_drag == Drag::Paint && !m_stroke.points.empty()) {
     const ImU32 col = previewColor(m_stroke.kind);
     const float r = std::max(1.0f, m_stroke.radius * m_view.zoom);
@@ -210,13 +237,51 @@ void CanvasPanel::drawOverlays(const EditorApp& app, bool hovered) {
     dl->AddCircleFilled(pts.back(), r, col);
   }
 
-  if ((hovered || m_drag == Drag::Paint) && m_drag != Drag::Pan && doc.hasPhoto() && ImGui::IsMousePosValid()) {
+  if ((hovered || m_drag == Drag::Paint) && m_drag != Drag::Pan && doc.hasPhoto() && ImGui::IsMousePosValid() &&
+      doc.settings.stage == Stage::Segmentation) {
     const float r = std::max(1.0f, doc.settings.brushRadius * m_view.zoom);
     const ImVec2 c = ImGui::GetIO().MousePos;
     dl->AddCircle(c, r + 1.0f, IM_COL32(0, 0, 0, 160), 0, 1.0f);
     dl->AddCircle(c, r, IM_COL32(255, 255, 255, 200), 0, 1.0f);
   }
   dl->PopClipRect();
+}
+
+}  // namespace fish::editor
+
+namespace fish::editor {
+
+// The fitted outline splines (sampled) and their control points over the photo, in part colours; in the model
+// stage also the current cross-section as a line across the body (its chord in the photo plane).
+void CanvasPanel::drawModelSplines(const Document& doc, ImDrawList& dl) const {
+  const FishModel& m = *doc.model();
+  // The model's photo frame has pixel (i, j)'s centre at (i, j); the canvas's at (i + 0.5, j + 0.5).
+  auto modelToScreen = [this](glm::dvec2 q) { return photoToScreen(glm::vec2(q) + 0.5f); };
+  std::vector<ImVec2> pts;
+  auto drawSpline = [&](const ClosedBSpline& c, ImU32 col) {
+    if (c.size() < 3) return;
+    pts.clear();
+    for (const glm::dvec2& q : c.sample(std::max(64, 8 * c.size()))) pts.push_back(toIm(modelToScreen(q)));
+    dl.AddPolyline(pts.data(), static_cast<int>(pts.size()), col, ImDrawFlags_Closed, 1.5f);
+    for (const glm::dvec2& q : c.control) {
+      const glm::vec2 p = modelToScreen(q);
+      dl.AddRectFilled(toIm(p - glm::vec2(2.5f)), toIm(p + glm::vec2(2.5f)), col);
+      dl.AddRect(toIm(p - glm::vec2(2.5f)), toIm(p + glm::vec2(2.5f)), IM_COL32(0, 0, 0, 200));
+    }
+  };
+  const auto body = partColor(Part::Body);
+  drawSpline(m.bodyOutline, IM_COL32(body[0], body[1], body[2], 255));
+  for (const FinModel& f : m.fins) {
+    const auto c = partColor(f.kind);
+    drawSpline(f.outline, IM_COL32(c[0], c[1], c[2], 255));
+  }
+  if (doc.settings.stage == Stage::Model && !m.sections.empty()) {
+    const int k = std::clamp(doc.settings.currentSection, 0, static_cast<int>(m.sections.size()) - 1);
+    const BodySection& sec = m.sections[k];
+    const glm::vec2 a = modelToScreen(sectionToPhoto(m, k, {sec.a, 0.0}));
+    const glm::vec2 b = modelToScreen(sectionToPhoto(m, k, {-sec.a, 0.0}));
+    dl.AddLine(toIm(a), toIm(b), IM_COL32(255, 60, 40, 255), 2.5f);
+  }
 }
 
 }  // namespace fish::editor

@@ -15,6 +15,8 @@
 #include "geom/strokes.h"
 #include "gl/canvas_renderer.h"
 
+struct ImDrawList;
+
 namespace fish::editor {
 
 class Document;
@@ -53,6 +55,7 @@ class CanvasPanel final : public Panel {
   void syncTextures(const Document& doc, gl::CanvasRenderer& renderer);
   void handleInput(EditorApp& app, bool hovered, bool activated);
   void drawOverlays(const EditorApp& app, bool hovered);
+  void drawModelSplines(const Document& doc, ImDrawList& dl) const;
 
   glm::vec2 m_min{0.0f};
   glm::vec2 m_size{0.0f};
@@ -71,6 +74,19 @@ class CanvasPanel final : public Panel {
   int m_labelsPart = -1;
   std::vector<std::uint8_t> m_owners;  // scratch buffer for the part map
   UploadCounts m_uploads;
+
+  // What the last render drew; the canvas re-renders only when this changes.
+  struct RenderKey {
+    glm::ivec2 size{0};
+    glm::vec2 offset{0.0f};
+    float zoom = 0.0f;
+    bool masks = false, strokes = false;
+    float maskOpacity = 0.0f;
+    int photoUploads = 0, partMapUploads = 0, labelUploads = 0;
+    bool operator==(const RenderKey&) const = default;
+  };
+  std::optional<RenderKey> m_renderedKey;
+  unsigned m_texture = 0;
 };
 
 }  // namespace fish::editor

@@ -165,7 +165,7 @@ SetSectionsCommand::SetSectionsCommand(int first, std::vector<BodySection> secti
     : m_first(first), m_sections(std::move(sections)), m_finDepths(std::move(finDepths)), m_label(std::move(label)) {}
 
 void SetSectionsCommand::swapIn(EditableState& s) {
-  if (!s.model || m_first < 0 || m_first + m_sections.size() > s.model->sections.size() ||
+  if (!s.model || m_first < 0 || static_cast<std::size_t>(m_first) + m_sections.size() > s.model->sections.size() ||
       m_finDepths.size() != s.model->fins.size())
     throw Error(ExitCode::Software, "undo: section edit out of step with the model");
   for (std::size_t i = 0; i < m_sections.size(); ++i) std::swap(s.model->sections[m_first + i], m_sections[i]);

@@ -5,7 +5,10 @@
 #include <utility>
 
 #include "geom/error.h"
+#include "geom/model_builder.h"
+#include "geom/section_edit.h"
 #include "io/atomic_file.h"
+#include "io/model_file.h"
 #include "io/project_file.h"
 #include "seg/image_io.h"
 
@@ -22,6 +25,7 @@ void Document::bump(const Changes& c) {
   ++m_revision;
   if (c.photo) ++m_photoRevision;
   if (c.masks) ++m_masksRevision;
+  if (c.model) ++m_modelRevision;
   for (int i = 0; i < kPartCount; ++i)
     if (c.labelParts & (1u << i)) ++m_labelsRevision[i];
 }
@@ -148,6 +152,8 @@ void Document::openProjectFile(const std::filesystem::path& path) {
 void Document::openFile(const std::filesystem::path& path) {
   if (path.extension() == ".fishproj")
     openProjectFile(path);
+  else if (path.extension() == ".glb")
+    openModelFile(path);
   else
     openPhotoFile(path);
 }
@@ -159,9 +165,138 @@ void Document::saveProjectFile(const std::filesystem::path& path) {
   m_savedId = currentId();
 }
 
+// --- model stage
+
+void Document::buildModel() {
+  FishModel m = fish::buildModel(project(), modelParams());  // throws; nothing changed yet
+  execute(std::make_unique<ReplaceModelCommand>(std::move(m), modelParams(), "Build 3D model"));
+}
+
+bool Document::setModelParams(const ModelParams& params, std::string label) {
+  checkParams(params);
+  if (params == modelParams()) return false;
+  std::optional<FishModel> m = model();
+  if (m) {
+    const ModelParams& old = m->params;
+    if (params.bodySplinePoints != old.bodySplinePoints || params.finSplinePoints != old.finSplinePoints) {
+      // The outlines are refitted from the contours, which only the project has.
+      const std::vector<FinModel> oldFins = m->fins;
+      m = fish::buildModel(project(), params);
+      for (FinModel& f : m->fins)
+        for (const FinModel& o : oldFins)
+          if (o.kind == f.kind) f.settings = o.settings;
+    } else {
+      ModelParams sectionsPart = params, oldSectionsPart = old;
+      sectionsPart.depthScale = oldSectionsPart.depthScale = 1.0;
+      m->params = params;
+      if (sectionsPart != oldSectionsPart) rebuildSections(*m);  // the depth scale alone is applied when lofting
+    }
+  }
+  execute(std::make_unique<ReplaceModelCommand>(std::move(m), params, std::move(label)));
+  return true;
+}
+
+bool Document::moveSectionPoint(int section, int point, glm::dvec2 uv, bool symmetric, int falloffSections) {
+  if (!hasModel()) throw Error(ExitCode::Usage, "move section point: build or open a model first");
+  // Only the sections and fins change; copy those into a scratch model (not the textures).
+  FishModel edited;
+  edited.photoWidth = model()->photoWidth;
+  edited.photoHeight = model()->photoHeight;
+  edited.params = model()->params;
+  edited.bodyOutline = model()->bodyOutline;
+  edited.axis = model()->axis;
+  edited.sections = model()->sections;
+  edited.fins.reserve(model()->fins.size());
+  for (const FinModel& f : model()->fins) {
+    FinModel c = f;
+    c.texture = Image{};
+    edited.fins.push_back(std::move(c));
+  }
+  moveSectionControlPoint(edited, section, point, uv, symmetric, falloffSections);  // throws Usage
+  return commitSectionEdit(edited, "Move section point");
+}
+
+bool Document::commitSectionEdit(const FishModel& edited, std::string label) {
+  if (!hasModel()) throw Error(ExitCode::Usage, "section edit: there is no model");
+  const FishModel& cur = *model();
+  if (edited.sections.size() != cur.sections.size() || edited.fins.size() != cur.fins.size())
+    throw Error(ExitCode::Software, "section edit: the edited model does not match the document's");
+  int first = -1, last = -1;
+  for (std::size_t k = 0; k < cur.sections.size(); ++k) {
+    if (edited.sections[k].shape.size() != cur.sections[k].shape.size())
+      throw Error(ExitCode::Software, "section edit: control point counts differ");
+    if (edited.sections[k] != cur.sections[k]) {
+      if (first < 0) first = static_cast<int>(k);
+      last = static_cast<int>(k);
+    }
+  }
+  std::vector<double> depths;
+  bool depthsChanged = false;
+  for (std::size_t i = 0; i < cur.fins.size(); ++i) {
+    depths.push_back(edited.fins[i].depth);
+    depthsChanged = depthsChanged || edited.fins[i].depth != cur.fins[i].depth;
+  }
+  if (first < 0 && !depthsChanged) return false;
+  std::vector<BodySection> sections;
+  if (first >= 0) sections.assign(edited.sections.begin() + first, edited.sections.begin() + last + 1);
+  execute(std::make_unique<SetSectionsCommand>(std::max(first, 0), std::move(sections), std::move(depths),
+                                               std::move(label)));
+  return true;
+}
+
+bool Document::setFinSettings(int fin, const FinSettings& settings, std::string label) {
+  if (!hasModel() || fin < 0 || fin >= static_cast<int>(model()->fins.size()))
+    throw Error(ExitCode::Usage, "fin settings: no such fin");
+  for (double v : {settings.along, settings.up, settings.openingDegrees, settings.tiltDegrees})
+    if (!std::isfinite(v)) throw Error(ExitCode::Usage, "fin settings: values must be finite");
+  if (model()->fins[fin].settings == settings) return false;
+  execute(std::make_unique<SetFinSettingsCommand>(fin, settings, std::move(label)));
+  return true;
+}
+
+namespace {
+
+// The photo a model without a project shows on the canvas: its textures (body first, fins over it by alpha) over
+// a grey background; photo size, RGB.
+Image photoFromModel(const FishModel& m) {
+  Image photo(m.photoWidth, m.photoHeight, 3, 96);
+  auto over = [&](const Image& t) {
+    if (t.empty() || t.width != photo.width || t.height != photo.height || t.channels != 4) return;
+    for (int y = 0; y < photo.height; ++y)
+      for (int x = 0; x < photo.width; ++x) {
+        const std::uint8_t* s = t.at(x, y);
+        std::uint8_t* d = photo.at(x, y);
+        for (int c = 0; c < 3; ++c) d[c] = static_cast<std::uint8_t>((s[c] * s[3] + d[c] * (255 - s[3]) + 127) / 255);
+      }
+  };
+  over(m.bodyTexture);
+  for (const FinModel& f : m.fins) over(f.texture);
+  return photo;
+}
+
+}  // namespace
+
+void Document::openModelFile(const std::filesystem::path& path) {
+  FishModel m = io::loadModel(path);  // throws NoInput / DataErr; nothing changed yet
+  EditableState s;
+  s.project.photo = photoFromModel(m);
+  s.modelParams = m.params;
+  s.model = std::move(m);
+  s.modelPath = path;
+  execute(std::make_unique<ReplaceProjectCommand>(std::move(s), "Open model"));
+  m_savedId = currentId();
+}
+
+void Document::saveModelFile(const std::filesystem::path& path) {
+  if (!hasModel()) throw Error(ExitCode::Usage, "save model: build or open a model first");
+  io::saveModel(*model(), path);  // atomic; throws and leaves the document unchanged
+  m_state.modelPath = path;
+}
+
 std::string Document::displayName() const {
   if (!filePath().empty()) return filePath().filename().string();
   if (!project().photoPath.empty()) return std::filesystem::path(project().photoPath).filename().string();
+  if (!modelPath().empty()) return modelPath().filename().string();
   return "untitled";
 }
 

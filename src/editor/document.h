@@ -11,11 +11,15 @@
 #include <deque>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include <glm/vec2.hpp>
+
 #include "editor/command.h"
 #include "editor/commands.h"
+#include "geom/fish_model.h"
 #include "geom/project.h"
 
 namespace fish::editor {
@@ -23,8 +27,12 @@ namespace fish::editor {
 // What the left mouse button paints. The right button always paints background.
 enum class Tool : std::uint8_t { Foreground, Background, Eraser };
 
+// The editor's stages: painting and GrabCut on the photo, then the 3D model.
+enum class Stage : std::uint8_t { Segmentation, Model };
+
 // Non-undoable editor state (not saved in the project file).
 struct EditorSettings {
+  Stage stage = Stage::Segmentation;
   Part currentPart = Part::Body;
   Tool tool = Tool::Foreground;
   float brushRadius = 4.0f;      // photo pixels, kMinBrushRadius..kMaxBrushRadius
@@ -32,7 +40,16 @@ struct EditorSettings {
   bool showMasks = true;
   bool showStrokes = true;
   bool showContours = true;
+  bool showSplines = true;  // the model's fitted outline splines and their control points over the photo
+  // --- model stage
+  bool textured = true;       // 3D viewport: photo textures (else flat grey)
+  bool wireframe = false;
+  bool sectionCurves = true;
+  int currentSection = 0;     // the section the 2D section panel edits (clamped to the model's K)
+  bool symmetricEdit = true;  // a control-point drag moves its mirror partner too
+  int falloffSections = 0;    // 0..kMaxFalloffSections neighbours on each side follow a drag
 };
+inline constexpr int kMaxFalloffSections = 5;
 inline constexpr float kMinBrushRadius = 0.5f;
 inline constexpr float kMaxBrushRadius = 60.0f;
 
@@ -75,6 +92,15 @@ class Document {
   std::uint64_t photoRevision() const { return m_photoRevision; }
   std::uint64_t labelsRevision(Part p) const { return m_labelsRevision[partIndex(p)]; }
   std::uint64_t masksRevision() const { return m_masksRevision; }
+  std::uint64_t modelRevision() const { return m_modelRevision; }  // the model or the model parameters
+
+  // --- model stage
+  const std::optional<FishModel>& model() const { return m_state.model; }
+  bool hasModel() const { return m_state.model.has_value(); }
+  // The parameters "Build 3D model" uses (equal to model()->params while there is a model).
+  const ModelParams& modelParams() const { return m_state.modelParams; }
+  // The *.glb the model was opened from or saved to; empty when none.
+  const std::filesystem::path& modelPath() const { return m_state.modelPath; }
 
   // --- edits (each is one command; the *File ones throw fish::Error and leave the document unchanged on failure)
   // Adds a stroke to part p. Ignored (returns false) without a photo or for a stroke with no finite point or a
@@ -94,10 +120,34 @@ class Document {
   void openPhotoFile(const std::filesystem::path& path);
   // Replaces the project with the one in `path` (io::loadProject). Undoable; the document is then unmodified.
   void openProjectFile(const std::filesystem::path& path);
-  // Opens `path` as a project when it ends in .fishproj, as a photo otherwise.
+  // Opens `path` as a project when it ends in .fishproj, as a model when it ends in .glb, as a photo otherwise.
   void openFile(const std::filesystem::path& path);
   // Saves the project to `path` (io::saveProject, atomic) and makes it the document's file.
   void saveProjectFile(const std::filesystem::path& path);
+
+  // --- model edits (one command each; on failure they throw fish::Error and leave the document unchanged)
+  // "Build 3D model": fish::buildModel of the segmented project with modelParams() (fin settings start at zero).
+  void buildModel();
+  // New model parameters (fish::checkParams ranges; Usage otherwise). With a model it is rebuilt: spline point
+  // counts refit the outlines from the project's contours (DataErr without a segmented project, e.g. a model opened
+  // from a file), K, M, S, depth ratio, head and tilt overrides re-derive the sections (fish::rebuildSections, which
+  // discards section edits), the depth scale alone keeps everything. Returns false when unchanged.
+  bool setModelParams(const ModelParams& params, std::string label = "Model parameters");
+  // One control-point move as one command (fish::moveSectionControlPoint: symmetric partner, falloff); throws
+  // Usage without a model or for a bad index.
+  bool moveSectionPoint(int section, int point, glm::dvec2 uv, bool symmetric, int falloffSections);
+  // Stores the sections and fin depths of `edited` (a copy of model() changed by moveSectionControlPoint, e.g. the
+  // editor's drag preview) as one command holding only the sections that differ. Returns false when none does.
+  // Throws Software when `edited` has other section, control-point or fin counts than model().
+  bool commitSectionEdit(const FishModel& edited, std::string label = "Drag section point");
+  // Placement of fin `fin` (index into model()->fins). Returns false when unchanged.
+  bool setFinSettings(int fin, const FinSettings& settings, std::string label = "Fin placement");
+  // Replaces the whole state with the model in `path` (io::loadModel). There is no project behind it, so the
+  // canvas photo is the model's body and fin textures composited over grey (photo size, RGB); the document is then
+  // unmodified and Save writes nothing until the user saves the model or a project explicitly.
+  void openModelFile(const std::filesystem::path& path);
+  // io::saveModel (atomic); makes `path` the model's file. Usage without a model.
+  void saveModelFile(const std::filesystem::path& path);
 
   // Display name for the title bar: the project or photo file name, "untitled" otherwise.
   std::string displayName() const;
@@ -126,6 +176,7 @@ class Document {
   std::uint64_t m_photoRevision = 0;
   std::array<std::uint64_t, kPartCount> m_labelsRevision{};
   std::uint64_t m_masksRevision = 0;
+  std::uint64_t m_modelRevision = 0;
 };
 
 }  // namespace fish::editor

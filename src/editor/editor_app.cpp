@@ -1,6 +1,7 @@
 #include "editor/editor_app.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <utility>
@@ -12,7 +13,9 @@
 #include <imgui.h>
 
 #include "geom/error.h"
+#include "geom/model_builder.h"
 #include "gl/gl.h"
+#include "gl/model_renderer.h"
 #include "io/file_util.h"
 
 namespace fish::editor {
@@ -198,7 +201,9 @@ void EditorApp::frame(glm::ivec2 displaySize, float dt) {
   glBindFramebuffer(GL_DRAW_FRAMEBUFFER, static_cast<GLuint>(target));
   glViewport(0, 0, displaySize.x, displaySize.y);
   glDisable(GL_SCISSOR_TEST);
-  glClearColor(0.1f, 0.1f, 0.11f, 1.0f);
+  // The panels draw no background of their own (see Panel::draw): the clear colour is the window colour.
+  const ImVec4 bg = ImGui::GetStyleColorVec4(ImGuiCol_WindowBg);
+  glClearColor(bg.x, bg.y, bg.z, 1.0f);
   glClear(GL_COLOR_BUFFER_BIT);
   ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
   if (m_window != nullptr) flushDeferredKeyReleases();  // this frame has seen them down
@@ -210,8 +215,22 @@ void EditorApp::drawLayout(glm::vec2 display) {
   const float statusHeight = StatusBar::height();
   const float panelWidth = std::min(kToolPanelWidth, std::max(0.0f, display.x * 0.45f));
   const float bodyHeight = std::max(0.0f, display.y - menuHeight - statusHeight);
-  m_tools.draw(*this, {0.0f, menuHeight}, {panelWidth, bodyHeight});
-  m_canvas.draw(*this, {panelWidth, menuHeight}, {std::max(0.0f, display.x - panelWidth), bodyHeight});
+  const float rightWidth = std::max(0.0f, display.x - panelWidth);
+  if (stage() == Stage::Segmentation) {
+    m_tools.draw(*this, {0.0f, menuHeight}, {panelWidth, bodyHeight});
+    m_canvas.draw(*this, {panelWidth, menuHeight}, {rightWidth, bodyHeight});
+  } else {
+    // Tools | 3D viewport on top; the section panel and the photo canvas below it. Drawn in this order so a
+    // control-point drag (section panel) reaches the renderer before the viewport renders in the same frame.
+    const float viewHeight = std::floor(bodyHeight * 0.6f);
+    const float lowHeight = bodyHeight - viewHeight;
+    const float sectionWidth = std::floor(std::min(rightWidth * 0.4f, lowHeight * 1.4f));
+    m_modelTools.draw(*this, {0.0f, menuHeight}, {panelWidth, bodyHeight});
+    m_section.draw(*this, {panelWidth, menuHeight + viewHeight}, {sectionWidth, lowHeight});
+    m_viewport.draw(*this, {panelWidth, menuHeight}, {rightWidth, viewHeight});
+    m_canvas.draw(*this, {panelWidth + sectionWidth, menuHeight + viewHeight},
+                  {std::max(0.0f, rightWidth - sectionWidth), lowHeight});
+  }
   m_status.draw(*this, {0.0f, display.y - statusHeight}, {display.x, statusHeight});
 }
 
@@ -235,6 +254,8 @@ void EditorApp::handleShortcuts() {
     if (pressed(GLFW_KEY_I)) showPathDialog(PathDialog::Purpose::ImportScribble);
     if (pressed(GLFW_KEY_E)) showPathDialog(PathDialog::Purpose::ExportScribble);
     if (pressed(GLFW_KEY_Q)) requestQuit();
+    if (pressed(GLFW_KEY_B)) buildModel();
+    if (pressed(GLFW_KEY_M)) saveModelAs();
     if (pressed(GLFW_KEY_ENTER) || pressed(GLFW_KEY_KP_ENTER)) io.KeyShift ? segmentAll() : segmentCurrentPart();
     return;
   }
@@ -263,7 +284,7 @@ void EditorApp::waitForJob() {
 
 void EditorApp::showPathDialog(PathDialog::Purpose purpose) {
   using P = PathDialog::Purpose;
-  const bool edits = purpose != P::ExportScribble && purpose != P::SaveProject;
+  const bool edits = purpose != P::ExportScribble && purpose != P::SaveProject && purpose != P::SaveModel;
   if (busy() && edits) {
     setMessage("busy: wait for the segmentation to finish or cancel it", true);
     return;
@@ -287,6 +308,20 @@ void EditorApp::showPathDialog(PathDialog::Purpose purpose) {
       break;
     case P::ImportScribble:
     case P::ExportScribble: initial = folder / ("scribble_" + part + ".png"); break;
+    case P::OpenModel: initial = folder.empty() ? fs::path() : folder / ""; break;
+    case P::SaveModel: {
+      if (!m_document.hasModel()) {
+        setMessage("no model to save: build one first", true);
+        return;
+      }
+      if (!m_document.modelPath().empty()) {
+        initial = m_document.modelPath();
+      } else {
+        const std::string stem = fs::path(m_document.project().photoPath).stem().string();
+        initial = folder / ((stem.empty() ? std::string("fish") : stem) + ".glb");
+      }
+      break;
+    }
   }
   m_pathDialog.open(purpose, initial);
 }
@@ -306,6 +341,13 @@ void EditorApp::dispatchPathDialog() {
     }
     case P::ImportScribble: importScribble(*path); break;
     case P::ExportScribble: exportScribble(*path); break;
+    case P::OpenModel: openModel(*path); break;
+    case P::SaveModel: {
+      fs::path p = *path;
+      if (p.extension().empty()) p += ".glb";
+      saveModel(p);
+      break;
+    }
   }
 }
 
@@ -349,6 +391,7 @@ void EditorApp::drawQuitConfirm() {
 // --- actions
 
 bool EditorApp::openFile(const fs::path& path) {
+  if (path.extension() == ".glb") return openModel(path);
   return path.extension() == ".fishproj" ? openProject(path) : openPhoto(path);
 }
 
@@ -435,7 +478,7 @@ bool EditorApp::exportScribble(const fs::path& path) {
 }
 
 bool EditorApp::undo() {
-  if (busy()) return false;
+  if (busy() || m_modelView.preview) return false;  // not under a drag: its commit would not match the model
   const std::string label = m_document.undoLabel();
   try {
     if (!m_document.undo()) return false;
@@ -448,7 +491,7 @@ bool EditorApp::undo() {
 }
 
 bool EditorApp::redo() {
-  if (busy()) return false;
+  if (busy() || m_modelView.preview) return false;
   const std::string label = m_document.redoLabel();
   try {
     if (!m_document.redo()) return false;
@@ -499,6 +542,108 @@ bool EditorApp::segmentAll() {
 
 void EditorApp::cancelSegmentation() {
   if (busy()) m_job.cancel();
+}
+
+}  // namespace fish::editor
+
+namespace fish::editor {
+
+// --- model stage
+
+gl::ModelRenderer* EditorApp::modelRenderer() {
+  if (!m_modelRenderer && !m_modelRendererFailed) {
+    try {
+      m_modelRenderer = std::make_unique<gl::ModelRenderer>();
+    } catch (const std::exception& e) {
+      m_modelRendererFailed = true;  // shown once; the viewport then says it is unavailable
+      reportError(e);
+    }
+  }
+  return m_modelRenderer.get();
+}
+
+void EditorApp::setStage(Stage stage) {
+  if (stage == m_document.settings.stage) return;
+  m_modelView.end();  // a half-done drag preview belongs to the stage it started in
+  m_document.settings.stage = stage;
+  m_canvas.requestFit();  // the canvas changes size between the stages
+}
+
+bool EditorApp::buildModel() {
+  if (busy()) return false;
+  try {
+    m_modelView.end();
+    m_document.buildModel();
+    const FishModel& m = *m_document.model();
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "Built model: %d sections x %d points, %zu fins; body fit %.2f / %.2f px",
+                  static_cast<int>(m.sections.size()), m.params.sectionPoints, m.fins.size(), m.fitMeanError,
+                  m.fitMaxError);
+    setMessage(buf, false);
+    m_document.settings.currentSection = static_cast<int>(m.sections.size()) / 2;
+    setStage(Stage::Model);
+    m_viewport.requestPreset(gl::ViewPreset::ThreeQuarter);
+    return true;
+  } catch (const std::exception& e) {
+    reportError(e);
+    return false;
+  }
+}
+
+bool EditorApp::openModel(const fs::path& path) {
+  if (busy()) return false;
+  try {
+    m_modelView.end();
+    m_document.openModelFile(path);
+    setMessage("Opened model " + io::displayPath(path), false);
+    m_document.settings.currentSection = static_cast<int>(m_document.model()->sections.size()) / 2;
+    setStage(Stage::Model);
+    m_canvas.requestFit();
+    m_viewport.requestPreset(gl::ViewPreset::ThreeQuarter);
+    return true;
+  } catch (const std::exception& e) {
+    reportError(e);
+    return false;
+  }
+}
+
+bool EditorApp::saveModel(const fs::path& path) {
+  try {
+    m_document.saveModelFile(path);
+    setMessage("Saved model " + io::displayPath(path), false);
+    return true;
+  } catch (const std::exception& e) {
+    reportError(e);
+    return false;
+  }
+}
+
+bool EditorApp::saveModelAs() {
+  if (!m_document.hasModel()) {
+    setMessage("no model to save: build one first", true);
+    return false;
+  }
+  showPathDialog(PathDialog::Purpose::SaveModel);
+  return false;
+}
+
+bool EditorApp::setModelParams(const ModelParams& params, const std::string& label) {
+  if (busy() || m_modelView.preview) return false;
+  try {
+    return m_document.setModelParams(params, label);
+  } catch (const std::exception& e) {
+    reportError(e);
+    return false;
+  }
+}
+
+bool EditorApp::setFinSettings(int fin, const FinSettings& settings) {
+  try {
+    return m_document.setFinSettings(fin, settings);
+  } catch (const std::exception& e) {
+    reportError(e);
+    return false;
+  }
 }
 
 }  // namespace fish::editor

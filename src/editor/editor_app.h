@@ -17,6 +17,7 @@
 
 #include "editor/canvas_panel.h"
 #include "editor/document.h"
+#include "editor/model_panels.h"
 #include "editor/panels.h"
 #include "editor/path_dialog.h"
 #include "editor/segmentation_job.h"
@@ -24,6 +25,10 @@
 
 struct GLFWwindow;
 struct ImGuiContext;
+
+namespace fish::gl {
+class ModelRenderer;
+}
 
 namespace fish::editor {
 
@@ -45,7 +50,7 @@ class EditorApp {
 
   // --- actions (what menu items, buttons and shortcuts call). Failures go to the status bar and leave the
   // document unchanged; each returns true on success.
-  bool openFile(const std::filesystem::path& path);  // photo, or project when it ends in .fishproj
+  bool openFile(const std::filesystem::path& path);  // photo; project (.fishproj); model (.glb)
   bool openPhoto(const std::filesystem::path& path);
   bool openProject(const std::filesystem::path& path);
   bool saveProject(const std::filesystem::path& path);
@@ -59,6 +64,22 @@ class EditorApp {
   bool segmentCurrentPart();  // starts the job; the result arrives in a later frame()
   bool segmentAll();
   void cancelSegmentation();
+  // --- model stage
+  bool buildModel();  // "Build 3D model" from the segmented project; switches to the model stage
+  bool openModel(const std::filesystem::path& path);  // a .glb, editable (see Document::openModelFile)
+  bool saveModel(const std::filesystem::path& path);
+  bool saveModelAs();  // to document().modelPath(), else opens the Save model dialog
+  bool setModelParams(const ModelParams& params, const std::string& label);
+  bool setFinSettings(int fin, const FinSettings& settings);
+  void setStage(Stage stage);
+  Stage stage() const { return m_document.settings.stage; }
+  void requestViewPreset(gl::ViewPreset p) { m_viewport.requestPreset(p); }
+  ModelView& modelView() { return m_modelView; }
+  // The 3D renderer, created on first use (shader compilation); nullptr after a failure, which is in message().
+  gl::ModelRenderer* modelRenderer();
+  const ViewportPanel& viewport() const { return m_viewport; }
+  const SectionPanel& sectionPanel() const { return m_section; }
+  const ModelPanel& modelTools() const { return m_modelTools; }
   // Blocks until a running job is done and applies its outcome now, as frame() would (tests).
   void waitForJob();
   // Quit: asks first when there are unsaved changes (unless `force`, or setConfirmQuit(false)).
@@ -108,11 +129,17 @@ class EditorApp {
   GLFWwindow* m_window = nullptr;
   ImGuiContext* m_imgui = nullptr;
   std::unique_ptr<gl::CanvasRenderer> m_renderer;
+  std::unique_ptr<gl::ModelRenderer> m_modelRenderer;
+  bool m_modelRendererFailed = false;
+  ModelView m_modelView;
   SegmentationJob m_job;
 
   MainMenu m_menu;
   ToolPanel m_tools;
   CanvasPanel m_canvas;
+  ModelPanel m_modelTools;
+  ViewportPanel m_viewport;
+  SectionPanel m_section;
   StatusBar m_status;
   PathDialog m_pathDialog;
 

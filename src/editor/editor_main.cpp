@@ -52,10 +52,12 @@ std::string automationState(const EditorApp& app) {
   char buf[512];
   std::snprintf(buf, sizeof buf,
                 "{\"canvas\":[%.1f,%.1f,%.1f,%.1f],\"zoom\":%.6f,\"offset\":[%.3f,%.3f],\"photo\":[%d,%d],"
-                "\"strokes\":%zu,\"segmented\":%zu,\"busy\":%s,\"dialog\":\"%s\"}\n",
+                "\"strokes\":%zu,\"segmented\":%zu,\"busy\":%s,\"dialog\":\"%s\",\"stage\":\"%s\","
+                "\"model\":%s}\n",
                 app.canvasMin().x, app.canvasMin().y, app.canvasSize().x, app.canvasSize().y, app.view().zoom,
                 app.view().offset.x, app.view().offset.y, p.photo.width, p.photo.height, strokes, segmented,
-                app.busy() ? "true" : "false", app.openDialogTitle());
+                app.busy() ? "true" : "false", app.openDialogTitle(),
+                app.stage() == Stage::Model ? "model" : "segmentation", app.document().hasModel() ? "true" : "false");
   return buf;
 }
 

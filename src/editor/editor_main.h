@@ -5,8 +5,8 @@
 
 namespace fish::editor {
 
-// Opens a 1280x800 window titled "fishmodel", opens `input` as a project (*.fishproj) or a photo (any format
-// seg::loadPhoto reads), and runs the UI until the user quits; returns 0 then. An input that cannot be opened is
+// Opens a 1280x800 window titled "fishmodel", opens `input` as a project (*.fishproj), a model (*.glb, editable, in
+// the model stage) or a photo (any format seg::loadPhoto reads), and runs the UI until the user quits; returns 0 then. An input that cannot be opened is
 // reported in the status bar (the editor opens with an empty document); an input that does not exist prints one
 // line to stderr and returns 66 (EX_NOINPUT) before any window opens. A window or GL failure prints one line and
 // returns the fish::Error's exit status.
@@ -19,7 +19,8 @@ namespace fish::editor {
 //                                   in window pixels, the photo->window mapping, the stroke count and whether a
 //                                   segmentation job is running:
 //                                   {"canvas":[x,y,w,h],"zoom":z,"offset":[ox,oy],"photo":[w,h],"strokes":n,
-//                                    "segmented":n,"busy":b,"dialog":"title of the open modal or empty"}
+//                                    "segmented":n,"busy":b,"dialog":"title of the open modal or empty",
+//                                    "stage":"segmentation"|"model","model":b}
 //                                   window pixel = canvas xy + offset + photo pixel * zoom
 int runEditor(const std::optional<std::filesystem::path>& input);
 

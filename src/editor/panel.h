@@ -11,7 +11,9 @@ class EditorApp;
 class Panel {
  public:
   virtual ~Panel() = default;
-  // Draws the panel as a window covering [pos, pos + size) in ImGui screen coordinates.
+  // Draws the panel as a window covering [pos, pos + size) in ImGui screen coordinates. Panels have no background
+  // quad: they tile the screen, and EditorApp::frame clears it to the style's window colour first (on llvmpipe the
+  // blended full-screen pass of the backgrounds cost about a third of an idle frame).
   void draw(EditorApp& app, glm::vec2 pos, glm::vec2 size);
 
  protected:
@@ -19,6 +21,10 @@ class Panel {
   virtual glm::vec2 padding() const { return {8.0f, 8.0f}; }
   virtual bool scrollable() const { return true; }
   virtual void drawContent(EditorApp& app) = 0;
+  // ImGui::Image of an opaque offscreen picture (the canvas, the 3D viewport), drawn with blending off: the
+  // backend blends every draw, and on llvmpipe the read-modify-write of a panel-sized image is milliseconds a frame.
+  // `texture` is a GL texture name; default UVs (its row 0 at the top).
+  static void opaqueImage(unsigned texture, glm::vec2 size);
 };
 
 }  // namespace fish::editor

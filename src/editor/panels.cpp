@@ -35,10 +35,12 @@ float MainMenu::draw(EditorApp& app) {
     if (ImGui::MenuItem("Open photo...", "Ctrl+O", false, !busy)) app.showPathDialog(PathDialog::Purpose::OpenPhoto);
     if (ImGui::MenuItem("Open project...", "Ctrl+Shift+O", false, !busy))
       app.showPathDialog(PathDialog::Purpose::OpenProject);
+    if (ImGui::MenuItem("Open model...", nullptr, false, !busy)) app.showPathDialog(PathDialog::Purpose::OpenModel);
     ImGui::Separator();
     if (ImGui::MenuItem("Save", "Ctrl+S", false, doc.hasPhoto())) app.save();
     if (ImGui::MenuItem("Save As...", "Ctrl+Shift+S", false, doc.hasPhoto()))
       app.showPathDialog(PathDialog::Purpose::SaveProject);
+    if (ImGui::MenuItem("Save model...", "Ctrl+M", false, doc.hasModel())) app.saveModelAs();
     ImGui::Separator();
     const std::string part(partName(doc.settings.currentPart));
     if (ImGui::MenuItem(("Import scribble for " + part + "...").c_str(), "Ctrl+I", false, doc.hasPhoto() && !busy))
@@ -56,6 +58,8 @@ float MainMenu::draw(EditorApp& app) {
       app.redo();
     ImGui::Separator();
     if (ImGui::MenuItem("Clear part marks", nullptr, false, doc.hasPhoto() && !busy)) app.clearCurrentPart();
+    if (ImGui::MenuItem("Build 3D model", "Ctrl+B", false, doc.project().part(Part::Body).segmented() && !busy))
+      app.buildModel();
     ImGui::EndMenu();
   }
   if (ImGui::BeginMenu("View")) {
@@ -64,8 +68,13 @@ float MainMenu::draw(EditorApp& app) {
     ImGui::MenuItem("Part masks", nullptr, &doc.settings.showMasks);
     ImGui::MenuItem("Strokes", nullptr, &doc.settings.showStrokes);
     ImGui::MenuItem("Contours", nullptr, &doc.settings.showContours);
+    ImGui::MenuItem("Model splines", nullptr, &doc.settings.showSplines);
     ImGui::EndMenu();
   }
+  // The stages, as two items directly in the bar.
+  ImGui::Separator();
+  if (ImGui::MenuItem("Segmentation", nullptr, app.stage() == Stage::Segmentation)) app.setStage(Stage::Segmentation);
+  if (ImGui::MenuItem("Model", nullptr, app.stage() == Stage::Model)) app.setStage(Stage::Model);
   ImGui::EndMainMenuBar();
   return height;
 }
@@ -198,6 +207,9 @@ void ToolPanel::drawSegmentation(EditorApp& app) {
   } else {
     ImGui::TextDisabled("Ctrl+Enter: segment part");
   }
+  ImGui::BeginDisabled(busy || !doc.project().part(Part::Body).segmented());
+  if (ImGui::Button(doc.hasModel() ? "Rebuild 3D model" : "Build 3D model")) app.buildModel();
+  ImGui::EndDisabled();
 }
 
 void ToolPanel::drawOverlay(EditorApp& app) {
@@ -211,6 +223,8 @@ void ToolPanel::drawOverlay(EditorApp& app) {
   ImGui::Checkbox("Strokes", &doc.settings.showStrokes);
   ImGui::SameLine();
   ImGui::Checkbox("Contours", &doc.settings.showContours);
+  ImGui::SameLine();
+  ImGui::Checkbox("Splines", &doc.settings.showSplines);
   ImGui::BeginDisabled(!doc.hasPhoto());
   if (ImGui::Button("Fit to window")) app.fitToWindow();
   ImGui::EndDisabled();

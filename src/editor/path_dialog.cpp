@@ -57,6 +57,8 @@ const char* PathDialog::title(Purpose p) {
     case Purpose::SaveProject: return "Save project as";
     case Purpose::ImportScribble: return "Import scribble";
     case Purpose::ExportScribble: return "Export scribble";
+    case Purpose::OpenModel: return "Open model";
+    case Purpose::SaveModel: return "Save model as";
   }
   return "Path";
 }
@@ -77,6 +79,8 @@ bool PathDialog::matchesFilter(const fs::path& p) const {
     case Purpose::SaveProject: return ext == ".fishproj";
     case Purpose::ImportScribble:
     case Purpose::ExportScribble: return ext == ".png";
+    case Purpose::OpenModel:
+    case Purpose::SaveModel: return ext == ".glb";
   }
   return true;
 }

@@ -10,7 +10,7 @@ namespace fish::editor {
 
 class PathDialog {
  public:
-  enum class Purpose { OpenPhoto, OpenProject, SaveProject, ImportScribble, ExportScribble };
+  enum class Purpose { OpenPhoto, OpenProject, SaveProject, ImportScribble, ExportScribble, OpenModel, SaveModel };
 
   // Opens the modal (in the next draw()) with `initial` in the text field.
   void open(Purpose purpose, const std::filesystem::path& initial);
@@ -20,7 +20,9 @@ class PathDialog {
   Purpose purpose() const { return m_purpose; }
 
   static const char* title(Purpose p);
-  static bool isSave(Purpose p) { return p == Purpose::SaveProject || p == Purpose::ExportScribble; }
+  static bool isSave(Purpose p) {
+    return p == Purpose::SaveProject || p == Purpose::ExportScribble || p == Purpose::SaveModel;
+  }
 
  private:
   struct Entry {

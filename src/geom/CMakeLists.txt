@@ -11,7 +11,9 @@ add_library(fish_geom STATIC
   model_builder.cpp
   loft.cpp
   fin_mesh.cpp
-  section_edit.cpp)
+  section_edit.cpp
+  blend.cpp
+  optimize.cpp)
 target_include_directories(fish_geom PUBLIC ${PROJECT_SOURCE_DIR}/src)
 # OpenMesh stays inside loft.cpp (no public header includes it). Its headers are included as SYSTEM so its known
 # -Wmaybe-uninitialized warnings (third-party) do not drown ours.

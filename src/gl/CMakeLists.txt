@@ -6,7 +6,12 @@ fish_embed_files(fish_shaders NAME fish::gl::embeddedShader FILES
   ${PROJECT_SOURCE_DIR}/shaders/model.vert
   ${PROJECT_SOURCE_DIR}/shaders/model.frag
   ${PROJECT_SOURCE_DIR}/shaders/silhouette.frag
-  ${PROJECT_SOURCE_DIR}/shaders/lines.frag)
+  ${PROJECT_SOURCE_DIR}/shaders/lines.frag
+  ${PROJECT_SOURCE_DIR}/shaders/silhouette2d.vert
+  ${PROJECT_SOURCE_DIR}/shaders/silhouette2d.frag
+  ${PROJECT_SOURCE_DIR}/shaders/xor_count.vert
+  ${PROJECT_SOURCE_DIR}/shaders/xor_count.frag
+  ${PROJECT_SOURCE_DIR}/shaders/xor_count.comp)
 
 add_library(fish_gl STATIC
   egl_context.cpp
@@ -18,7 +23,8 @@ add_library(fish_gl STATIC
   canvas_renderer.cpp
   camera.cpp
   model_renderer.cpp
-  model_scene.cpp)
+  model_scene.cpp
+  silhouette_evaluator.cpp)
 target_include_directories(fish_gl PUBLIC ${PROJECT_SOURCE_DIR}/src)
 # glfw is public: GlfwWindow::handle() hands out the GLFWwindow* (e.g. to ImGui's GLFW backend).
 target_link_libraries(fish_gl

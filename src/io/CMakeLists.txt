@@ -5,6 +5,8 @@ add_library(fish_io STATIC
   base64.cpp
   file_util.cpp
   json_util.cpp
+  model_database.cpp
+  morph_export.cpp
   model_file.cpp
   project_file.cpp
   segmentation_outputs.cpp

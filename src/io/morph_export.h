@@ -13,8 +13,10 @@
 namespace fish::io {
 
 // The deltas of target i are bodyMesh(fromCanonical(*models[i], frame)) - base, with base =
-// bodyMesh(fromCanonical(blend(models, weights, true), frame)) in the frame of the blend (largest weight), so base +
-// sum_i w_i delta_i ~ the blend's own mesh for normalised weights. The material is the blend's body texture.
+// bodyMesh(fromCanonical(blend(models, weights, true), frame)) in the frame of the blend (largest weight).
+// mesh.weights = weights / sum(weights), so base + sum_i w_i delta_i = sum_i w_i target_i ~ the blend's own mesh (exact
+// but for the apexes and the blended depth scale). The material is the blend's body texture (cropped PNG), as in model
+// files; the root node "fish" scales the base to 1 unit and centres it.
 // Throws fish::Error(Usage) for empty models or size mismatches of names/weights, DataErr for bad weights (see
 // fish::blend), CantCreate/IoErr from the atomic write.
 void exportMorphTargets(const std::vector<const CanonicalModel*>& models, const std::vector<std::string>& names,

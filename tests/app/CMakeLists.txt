@@ -17,3 +17,12 @@ fish_add_gtest(model_cli_tests
 target_compile_definitions(model_cli_tests PRIVATE FISHMODEL_EXE="$<TARGET_FILE:fishmodel>"
   FISH_NODE_EXECUTABLE="${FISH_NODE_EXECUTABLE}")
 add_dependencies(model_cli_tests fishmodel)
+
+# `db add|list` and `fit` (database round trip, known-blend recovery, the --iterations 0 baseline, the saved model's
+# render, bad inputs), run as child processes on synthetic models.
+fish_add_gtest(fit_cli_tests
+  SOURCES fit_cli_test.cpp
+  LIBS fish_io fish_seg fish_geom nlohmann_json::nlohmann_json
+  LABELS fit)
+target_compile_definitions(fit_cli_tests PRIVATE FISHMODEL_EXE="$<TARGET_FILE:fishmodel>")
+add_dependencies(fit_cli_tests fishmodel)

@@ -14,3 +14,8 @@ if(TARGET fishmodel)
   target_compile_definitions(editor_window_test PRIVATE FISHMODEL_EXE="$<TARGET_FILE:fishmodel>")
   add_dependencies(editor_window_test fishmodel)
 endif()
+
+# Editor frame timings (Google Benchmark; prints, asserts nothing): build-ed/tests/editor/editor_bench
+add_executable(editor_bench editor_bench.cpp)
+target_link_libraries(editor_bench PRIVATE fish_editor fish_seg fish_io fish_gl benchmark::benchmark fish_warnings)
+target_compile_definitions(editor_bench PRIVATE FISH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

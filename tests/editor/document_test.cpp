@@ -1,6 +1,8 @@
 // Pure Document / command tests: no GL, no ImGui.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -11,6 +13,8 @@
 #include "editor/document.h"
 #include "editor/segmentation_job.h"
 #include "geom/error.h"
+#include "geom/model_builder.h"
+#include "geom/section_edit.h"
 #include "io/project_file.h"
 #include "seg/image_io.h"
 
@@ -46,7 +50,7 @@ void newDocument(Document& d, Project p = syntheticProject()) {
 Stroke line(StrokeKind k, glm::vec2 a, glm::vec2 b, float r = 2.0f) { return Stroke{k, r, {a, b}}; }
 
 fs::path tempDir(const std::string& name) {
-  const fs::path d = fs::path(FISH_BINARY_DIR) / "test_tmp" / "editor" / name;
+  const fs::path d = fs::path(FISH_BINARY_DIR) / ("test_tmp_" + std::to_string(::getpid())) / "editor" / name;
   fs::remove_all(d);
   fs::create_directories(d);
   return d;
@@ -382,6 +386,252 @@ TEST(SegmentationJob, ErrorsAndCancelLeaveDocumentUnchanged) {
   EXPECT_FALSE(r.applied);
   EXPECT_TRUE(r.error);
   EXPECT_EQ(d.project(), before3);
+}
+
+// --- model stage
+
+// A segmented synthetic fish: an elliptical body (200x120 photo, centre (100, 66), radii 70 x 24) with a dorsal fin
+// (a trapezoid standing on the body's back), masks, contours and RGBA textures as GrabCut would leave them.
+Project segmentedFishProject() {
+  constexpr int w = 200, h = 120;
+  Project p;
+  p.photoPath = "synthetic_fish.png";
+  p.photo = Image(w, h, 3, 30);
+  auto setPart = [&](Part part, auto inside) {
+    PartState& s = p.part(part);
+    s.mask = Mask(w, h);
+    s.texture = Image(w, h, 4, 0);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x)
+        if (inside(x, y)) {
+          s.mask.set(x, y, true);
+          std::uint8_t* t = s.texture.at(x, y);
+          t[0] = static_cast<std::uint8_t>(x);
+          t[1] = static_cast<std::uint8_t>(y * 2);
+          t[2] = part == Part::Body ? 200 : 60;
+          t[3] = 255;
+        }
+    s.contour = traceOuterContour(s.mask);
+  };
+  setPart(Part::Body, [](int x, int y) {
+    const double u = (x - 100) / 70.0, v = (y - 66) / 24.0;
+    return u * u + v * v <= 1.0;
+  });
+  setPart(Part::Dorsal, [](int x, int y) {
+    if (y < 22 || y > 45) return false;
+    const double half = 8.0 + (y - 22) * 0.9;
+    return std::abs(x - 95.0) <= half;
+  });
+  return p;
+}
+
+void newFishDocument(Document& d) { newDocument(d, segmentedFishProject()); }
+
+TEST(ModelCommands, BuildModelIsOneUndoStep) {
+  Document d;
+  newFishDocument(d);
+  const std::uint64_t rev0 = d.modelRevision();
+  EXPECT_FALSE(d.hasModel());
+  d.buildModel();
+  ASSERT_TRUE(d.hasModel());
+  EXPECT_EQ(d.undoLabel(), "Build 3D model");
+  EXPECT_GT(d.modelRevision(), rev0);
+  const FishModel built = *d.model();
+  EXPECT_EQ(built.sections.size(), static_cast<std::size_t>(d.modelParams().sections));
+  ASSERT_EQ(built.fins.size(), 1u);
+  EXPECT_EQ(built.fins[0].kind, Part::Dorsal);
+  EXPECT_EQ(built, buildModel(d.project(), ModelParams{}));  // the same as the library entry point
+  EXPECT_GT(built.fitMeanError, 0.0);
+  EXPECT_LT(built.fitMaxError, 2.0);
+  ASSERT_TRUE(d.undo());
+  EXPECT_FALSE(d.hasModel());
+  ASSERT_TRUE(d.redo());
+  ASSERT_TRUE(d.hasModel());
+  EXPECT_EQ(*d.model(), built);
+}
+
+TEST(ModelCommands, ParamsRebuildWhileDepthScaleKeepsSectionEdits) {
+  Document d;
+  newFishDocument(d);
+  d.buildModel();
+  ModelParams p = d.modelParams();
+  p.sections = 24;
+  ASSERT_TRUE(d.setModelParams(p, "Sections"));
+  EXPECT_EQ(d.model()->sections.size(), 24u);
+  EXPECT_EQ(d.model()->params, p);
+  EXPECT_EQ(d.modelParams(), p);
+  EXPECT_EQ(d.undoLabel(), "Sections");
+  EXPECT_FALSE(d.setModelParams(p));  // unchanged: no command
+  // A section edit survives a depth-scale change (applied when lofting) ...
+  const BodySection before = d.model()->sections[12];
+  ASSERT_TRUE(d.moveSectionPoint(12, 2, before.shape.control[2] + glm::dvec2(0.0, 5.0), true, 0));
+  const BodySection edited = d.model()->sections[12];
+  EXPECT_NE(edited, before);
+  p.depthScale = 1.5;
+  ASSERT_TRUE(d.setModelParams(p, "Depth scale"));
+  EXPECT_EQ(d.model()->sections[12], edited);
+  EXPECT_EQ(d.model()->params.depthScale, 1.5);
+  // ... and is discarded by a rebuild of the sections (M), which undo brings back.
+  p.sectionPoints = 10;
+  ASSERT_TRUE(d.setModelParams(p, "Section points"));
+  EXPECT_EQ(d.model()->sections[12].shape.size(), 10);
+  ASSERT_TRUE(d.undo());
+  EXPECT_EQ(d.model()->sections[12], edited);
+  // Spline point counts refit the outlines from the project's contours and keep the fin settings.
+  FinSettings fs;
+  fs.along = 4.0;
+  ASSERT_TRUE(d.setFinSettings(0, fs));
+  p = d.modelParams();
+  p.bodySplinePoints = 20;
+  ASSERT_TRUE(d.setModelParams(p, "Body spline points"));
+  EXPECT_EQ(d.model()->bodyOutline.size(), 20);
+  EXPECT_EQ(d.model()->fins[0].settings, fs);
+}
+
+TEST(ModelCommands, SectionEditStoresOnlyTheChangedSections) {
+  Document d;
+  newFishDocument(d);
+  d.buildModel();
+  const FishModel original = *d.model();
+  // What the editor's drag does: many moves on a preview copy, then one commit.
+  FishModel preview = original;
+  const int k = 20;
+  for (int i = 1; i <= 10; ++i)
+    moveSectionControlPoint(preview, k, 2, original.sections[k].shape.control[2] + glm::dvec2(0.0, 1.5 * i), true,
+                            2);
+  const std::size_t undo0 = d.undoCount();
+  ASSERT_TRUE(d.commitSectionEdit(preview));
+  EXPECT_EQ(d.undoCount(), undo0 + 1);
+  EXPECT_EQ(d.undoLabel(), "Drag section point");
+  EXPECT_EQ(*d.model(), preview);
+  EXPECT_NE(bodyMesh(*d.model()), bodyMesh(original));
+  EXPECT_LT(d.historyBytes(), 64u * 1024 + approxBytes(original));  // the drag step is small, not a model copy
+  EXPECT_FALSE(d.commitSectionEdit(preview));                        // nothing differs any more
+  ASSERT_TRUE(d.undo());
+  EXPECT_EQ(*d.model(), original);
+  EXPECT_EQ(bodyMesh(*d.model()), bodyMesh(original));
+  ASSERT_TRUE(d.redo());
+  EXPECT_EQ(*d.model(), preview);
+  // A preview of another shape is refused without a change.
+  FishModel other = original;
+  other.sections.pop_back();
+  EXPECT_THROW(d.commitSectionEdit(other), Error);
+  EXPECT_EQ(*d.model(), preview);
+}
+
+TEST(ModelCommands, NUndosThenNRedosGiveTheSameModel) {
+  Document d;
+  newFishDocument(d);
+  std::vector<std::optional<FishModel>> states{d.model()};
+  std::vector<ModelParams> params{d.modelParams()};
+  auto snap = [&] {
+    states.push_back(d.model());
+    params.push_back(d.modelParams());
+  };
+  d.buildModel();
+  snap();
+  ModelParams p = d.modelParams();
+  p.sections = 30;
+  d.setModelParams(p, "Sections");
+  snap();
+  d.moveSectionPoint(15, 1, d.model()->sections[15].shape.control[1] + glm::dvec2(2.0, 3.0), true, 3);
+  snap();
+  d.moveSectionPoint(3, 4, d.model()->sections[3].shape.control[4] + glm::dvec2(-1.0, 0.0), false, 0);
+  snap();
+  FinSettings fs{3.0, -2.0, 20.0, 5.0};
+  d.setFinSettings(0, fs);
+  snap();
+  p.depthScale = 0.7;
+  p.tiltDegrees = 2.0;
+  d.setModelParams(p, "Tilt");
+  snap();
+  p.headRight = false;
+  d.setModelParams(p, "Head direction");
+  snap();
+
+  const std::size_t n = states.size() - 1;
+  ASSERT_EQ(d.undoCount(), n + 1);  // + "New"
+  for (std::size_t i = n; i-- > 0;) {
+    ASSERT_TRUE(d.undo());
+    ASSERT_EQ(d.model(), states[i]) << "after undo to state " << i;
+    ASSERT_EQ(d.modelParams(), params[i]);
+  }
+  for (std::size_t i = 1; i <= n; ++i) {
+    ASSERT_TRUE(d.redo());
+    ASSERT_EQ(d.model(), states[i]) << "after redo to state " << i;
+    ASSERT_EQ(d.modelParams(), params[i]);
+  }
+}
+
+TEST(ModelCommands, BadInputLeavesDocumentUnchanged) {
+  Document d;
+  newDocument(d);  // a photo, nothing segmented
+  EXPECT_THROW(d.buildModel(), Error);
+  EXPECT_FALSE(d.hasModel());
+  EXPECT_THROW(d.saveModelFile(tempDir("bad_model") / "x.glb"), Error);
+  EXPECT_FALSE(fs::exists(tempDir("bad_model") / "x.glb"));
+  EXPECT_THROW(d.moveSectionPoint(0, 0, {1, 1}, true, 0), Error);
+
+  newFishDocument(d);
+  d.buildModel();
+  const FishModel m = *d.model();
+  const std::size_t undo = d.undoCount();
+  ModelParams bad = d.modelParams();
+  bad.sections = 0;
+  EXPECT_THROW(d.setModelParams(bad), Error);
+  bad = d.modelParams();
+  bad.sectionPoints = 1000;
+  EXPECT_THROW(d.setModelParams(bad), Error);
+  EXPECT_THROW(d.moveSectionPoint(999, 0, {0, 0}, true, 0), Error);
+  EXPECT_THROW(d.moveSectionPoint(0, 0, {NAN, 0}, true, 0), Error);
+  EXPECT_THROW(d.setFinSettings(5, FinSettings{}), Error);
+  EXPECT_THROW(d.setFinSettings(0, FinSettings{NAN, 0, 0, 0}), Error);
+  const fs::path dir = tempDir("bad_model_open");
+  EXPECT_THROW(d.openModelFile(dir / "missing.glb"), Error);
+  {
+    std::ofstream(dir / "junk.glb") << "not a glb";
+  }
+  EXPECT_THROW(d.openModelFile(dir / "junk.glb"), Error);
+  EXPECT_EQ(d.undoCount(), undo);
+  EXPECT_EQ(*d.model(), m);
+}
+
+TEST(ModelCommands, SaveThenOpenModelIsEditable) {
+  Document d;
+  newFishDocument(d);
+  d.buildModel();
+  d.moveSectionPoint(10, 2, d.model()->sections[10].shape.control[2] + glm::dvec2(0.0, 4.0), true, 1);
+  d.setFinSettings(0, FinSettings{1.0, 2.0, 10.0, -3.0});
+  const FishModel saved = *d.model();
+  const fs::path path = tempDir("model_roundtrip") / "fish.glb";
+  d.saveModelFile(path);
+  EXPECT_EQ(d.modelPath(), path);
+
+  Document e;
+  e.openFile(path);  // .glb: opened as a model
+  ASSERT_TRUE(e.hasModel());
+  EXPECT_EQ(*e.model(), saved);
+  EXPECT_EQ(e.modelParams(), saved.params);
+  EXPECT_EQ(e.modelPath(), path);
+  EXPECT_FALSE(e.modified());
+  // The canvas photo is the model's textures over grey, photo size.
+  EXPECT_EQ(e.project().photo.width, saved.photoWidth);
+  EXPECT_EQ(e.project().photo.height, saved.photoHeight);
+  EXPECT_EQ(e.project().photo.at(100, 66)[2], 200);  // inside the body: the body texture
+  EXPECT_EQ(e.project().photo.at(2, 2)[0], 96);      // outside: grey
+  // Editable: a move is one step and undo restores the loaded model.
+  ASSERT_TRUE(e.moveSectionPoint(5, 2, e.model()->sections[5].shape.control[2] + glm::dvec2(0.0, 3.0), true, 0));
+  ASSERT_TRUE(e.undo());
+  EXPECT_EQ(*e.model(), saved);
+  // Without the project behind it, a spline refit cannot happen: an error, nothing changed.
+  ModelParams p = e.modelParams();
+  p.bodySplinePoints += 4;
+  EXPECT_THROW(e.setModelParams(p), Error);
+  EXPECT_EQ(*e.model(), saved);
+  // Undo of "Open model" returns to the empty document.
+  ASSERT_TRUE(e.undo());
+  EXPECT_FALSE(e.hasModel());
+  EXPECT_FALSE(e.hasPhoto());
 }
 
 }  // namespace

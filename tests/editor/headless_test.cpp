@@ -3,23 +3,31 @@
 // checking what the Document recorded and what was drawn.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <string>
+#include <utility>
 
 #define GLFW_INCLUDE_NONE
 #include <GLFW/glfw3.h>
 #include <glm/geometric.hpp>
 #include <imgui.h>
 
+#include "editor/commands.h"
 #include "editor/editor_app.h"
 #include "editor/view_math.h"
 #include "geom/error.h"
+#include "geom/model_builder.h"
 #include "gl/context.h"
 #include "gl/gl.h"
+#include "gl/model_renderer.h"
 #include "gl/render_target.h"
 #include "seg/image_io.h"
 
@@ -99,10 +107,61 @@ class EditorHeadless : public ::testing::Test {
   }
   Image screenshot() const { return m_target.readRgba(true); }  // top row first, like the screen
 
+  // The sample photo with body, caudal, anal and pelvic fins segmented from the bundled scribbles. GrabCut runs once
+  // per suite; later cases get the stored project as one "Open" command.
+  void openSegmentedSample() {
+    if (!s_segmented) {
+      openSample();
+      const std::pair<Part, const char*> parts[] = {{Part::Body, "scribble_body.png"},
+                                                    {Part::Caudal, "scribble_caudal.png"},
+                                                    {Part::Anal, "scribble_anal.png"},
+                                                    {Part::Pelvic, "scribble_pelvic.png"}};
+      for (const auto& [part, file] : parts) {
+        app->document().settings.currentPart = part;
+        ASSERT_TRUE(app->importScribble(kSample / file)) << app->message();
+      }
+      ASSERT_TRUE(app->segmentAll()) << app->message();
+      app->waitForJob();
+      ASSERT_TRUE(app->document().project().part(Part::Body).segmented()) << app->message();
+      s_segmented = app->document().project();
+    } else {
+      app->document().execute(std::make_unique<ReplaceProjectCommand>(*s_segmented, fs::path{}, "Open"));
+      app->fitToWindow();
+    }
+    frame(2);
+  }
+  // openSegmentedSample, then "Build 3D model" (switches to the model stage) and a few frames.
+  void buildSampleModel() {
+    openSegmentedSample();
+    ASSERT_TRUE(app->buildModel()) << app->message();
+    ASSERT_EQ(app->stage(), Stage::Model);
+    frame(3);
+  }
+  const FishModel& model() const { return *app->document().model(); }
+  // The 3D viewport's own render target, top row first. Workaround: without the glFinish, llvmpipe (Mesa 22.3.6)
+  // sometimes handed back the texture's previous contents (seen when the case ran first in its process), while the
+  // window's read-back showed the new picture.
+  Image viewportImage() const {
+    glFinish();
+    return app->viewport().target().readRgba(false);
+  }
+  // Pixels of `img` (RGBA) inside [x0, x1) x [y0, y1) that differ from `bg` by more than 24 in some channel.
+  static double fractionUnlike(const Image& img, glm::ivec4 rect, glm::ivec3 bg) {
+    std::size_t n = 0, total = 0;
+    for (int y = rect.y; y < rect.w; ++y)
+      for (int x = rect.x; x < rect.z; ++x) {
+        const std::uint8_t* p = img.at(x, y);
+        ++total;
+        if (std::abs(p[0] - bg.r) > 24 || std::abs(p[1] - bg.g) > 24 || std::abs(p[2] - bg.b) > 24) ++n;
+      }
+    return total ? static_cast<double>(n) / total : 0.0;
+  }
+
   std::unique_ptr<EditorApp> app;
 
  private:
   static inline std::unique_ptr<gl::Context> s_context;
+  static inline std::optional<Project> s_segmented;
   static inline std::string s_contextError;
   gl::RenderTarget m_target;
 };
@@ -283,7 +342,7 @@ TEST_F(EditorHeadless, SaveAndReopenRestoresTheProject) {
   app->waitForJob();
   ASSERT_TRUE(app->document().project().part(Part::Body).segmented()) << app->message();
   EXPECT_TRUE(app->document().modified());
-  const fs::path dir = fs::path(FISH_BINARY_DIR) / "test_tmp" / "editor_headless";
+  const fs::path dir = fs::path(FISH_BINARY_DIR) / ("test_tmp_" + std::to_string(::getpid())) / "editor_headless";
   fs::create_directories(dir);
   ASSERT_TRUE(app->saveProject(dir / "trout.fishproj")) << app->message();
   EXPECT_FALSE(app->document().modified());
@@ -340,7 +399,7 @@ TEST_F(EditorHeadless, UnreadablePhotoShowsMessageAndLeavesDocumentUnchanged) {
   const std::uint64_t rev = doc.revision();
   const std::size_t undo = doc.undoCount();
 
-  const fs::path dir = fs::path(FISH_BINARY_DIR) / "test_tmp" / "editor_headless";
+  const fs::path dir = fs::path(FISH_BINARY_DIR) / ("test_tmp_" + std::to_string(::getpid())) / "editor_headless";
   fs::create_directories(dir);
   const fs::path bad = dir / "not_a_photo.png";
   std::ofstream(bad) << "definitely not a PNG";
@@ -431,6 +490,278 @@ TEST_F(EditorHeadless, IdleFramesUploadNothing) {
   EXPECT_EQ(app->document().settings.currentPart, Part::Dorsal);
   frame(3);
   EXPECT_EQ(app->canvas().uploads().labels, u.labels + 1);
+}
+
+// --- model stage
+
+// The 3D viewport shows the textured model: its own render target is neither empty nor all model, and the window
+// shows that image where the viewport is.
+TEST_F(EditorHeadless, ModelViewportShowsTheModel) {
+  buildSampleModel();
+  const ViewportPanel& vp = app->viewport();
+  ASSERT_FALSE(vp.target().empty());
+  EXPECT_GT(vp.renderCount(), 0);
+  const glm::ivec2 size = vp.target().size();
+  EXPECT_EQ(size, glm::ivec2(glm::round(vp.screenSize())));
+  const Image img = viewportImage();  // the renderer stores the top row first
+  const glm::ivec3 bg(41, 41, 46);               // RenderStyle::background (0.16, 0.16, 0.18) in 8 bits
+  const double covered = fractionUnlike(img, {0, 0, size.x, size.y}, bg);
+  EXPECT_GT(covered, 0.05) << "the viewport is (nearly) empty";
+  EXPECT_LT(covered, 0.9);
+  // Textured: the model's pixels are not one flat colour.
+  double sum = 0, sumSq = 0;
+  std::size_t n = 0;
+  for (int y = 0; y < size.y; ++y)
+    for (int x = 0; x < size.x; ++x) {
+      const std::uint8_t* p = img.at(x, y);
+      if (std::abs(p[0] - bg.r) <= 24 && std::abs(p[1] - bg.g) <= 24 && std::abs(p[2] - bg.b) <= 24) continue;
+      sum += p[1];
+      sumSq += double(p[1]) * p[1];
+      ++n;
+    }
+  ASSERT_GT(n, 0u);
+  const double mean = sum / n;
+  EXPECT_GT(std::sqrt(sumSq / n - mean * mean), 8.0) << "no texture detail in the model";
+  // The window shows the viewport image at the viewport's rectangle.
+  const Image shot = screenshot();
+  const glm::ivec2 v0(vp.screenMin()), v1 = v0 + glm::ivec2(vp.screenSize());
+  EXPECT_NEAR(fractionUnlike(shot, {v0.x, v0.y, v1.x, v1.y}, bg), covered, 0.05);
+  // Idle frames do not render again; a style toggle does, once.
+  const int renders = vp.renderCount();
+  frame(5);
+  EXPECT_EQ(vp.renderCount(), renders);
+  app->document().settings.wireframe = true;
+  frame(3);
+  EXPECT_EQ(vp.renderCount(), renders + 1);
+  EXPECT_NE(viewportImage(), img);
+}
+
+// The headless editor test: a cross-section control point dragged with synthetic mouse input changes the
+// body mesh (live, during the drag), the whole drag is one undo step, undo restores the model and mesh exactly,
+// redo re-applies it.
+TEST_F(EditorHeadless, DragSectionControlPointIsOneUndoStep) {
+  buildSampleModel();
+  Document& doc = app->document();
+  doc.settings.currentSection = static_cast<int>(model().sections.size()) / 2;
+  frame(2);
+  const FishModel original = model();
+  const MeshData mesh0 = bodyMesh(original);
+  const std::size_t undo0 = doc.undoCount();
+  const Image view0 = viewportImage();
+  const std::uint64_t uploads0 = app->modelView().uploads;
+
+  // Control point 2 of M = 8 is the side point (largest depth), drawn to the right of the centre.
+  const glm::vec2 p = app->sectionPanel().controlPointScreen(2);
+  ASSERT_GE(p.x, 0.0f) << "the section panel drew no control points";
+  const glm::vec2 q = p + glm::vec2(40.0f, 0.0f);
+  moveTo(p);
+  io().MouseDown[0] = true;
+  frame();
+  ASSERT_TRUE(app->sectionPanel().dragging());
+  for (int i = 1; i <= 8; ++i) moveTo(p + (q - p) * (i / 8.0f));
+  // Mid-drag: the viewport shows the preview (uploaded and rendered every motion frame, at the reduced interactive
+  // resolution) but the Document has not changed yet.
+  EXPECT_GE(app->modelView().uploads, uploads0 + 8);
+  EXPECT_LT(app->viewport().target().size().x, view0.width);
+  EXPECT_NE(viewportImage(), view0);
+  EXPECT_EQ(doc.undoCount(), undo0);
+  EXPECT_EQ(model(), original);
+  io().MouseDown[0] = false;
+  frame(2);
+  EXPECT_FALSE(app->sectionPanel().dragging());
+  ASSERT_EQ(doc.undoCount(), undo0 + 1);
+  EXPECT_EQ(doc.undoLabel(), "Drag section point");
+  const FishModel edited = model();
+  EXPECT_NE(edited, original);
+  const int k = doc.settings.currentSection;
+  // Moved right by 40 screen px = 40 / scale section units of depth (symmetric: point 6 mirrored).
+  const double dv = 40.0 / app->sectionPanel().pixelsPerUnit() / original.params.depthScale;
+  EXPECT_NEAR(edited.sections[k].shape.control[2].y - original.sections[k].shape.control[2].y, dv, 0.05 * dv);
+  EXPECT_NEAR(edited.sections[k].shape.control[6].y - original.sections[k].shape.control[6].y, -dv, 0.05 * dv);
+  const MeshData mesh1 = bodyMesh(edited);
+  EXPECT_NE(mesh1.positions, mesh0.positions);
+
+  // Back at full resolution, the viewport shows the edited model; undo shows the original picture again.
+  const Image viewEdited = viewportImage();
+  EXPECT_EQ(viewEdited.width, view0.width);
+  EXPECT_NE(viewEdited, view0);
+
+  key(GLFW_KEY_Z, true);
+  EXPECT_EQ(model(), original);
+  EXPECT_EQ(bodyMesh(model()), mesh0);
+  EXPECT_EQ(viewportImage(), view0);
+  key(GLFW_KEY_Y, true);
+  EXPECT_EQ(model(), edited);
+  EXPECT_EQ(bodyMesh(model()), mesh1);
+  EXPECT_EQ(viewportImage(), viewEdited);
+}
+
+// Orbit (left drag), zoom (wheel), presets, and a click on the body in the side view picks the section under it.
+TEST_F(EditorHeadless, ViewportOrbitZoomAndClickPicksSection) {
+  buildSampleModel();
+  const ViewportPanel& vp = app->viewport();
+  const glm::vec2 c = vp.screenMin() + 0.5f * vp.screenSize();
+  const gl::OrbitCamera cam0 = vp.viewParams().orbit;
+  const std::size_t undo0 = app->document().undoCount();
+  drag(ImGuiMouseButton_Left, c, c + glm::vec2(50.0f, 0.0f));
+  EXPECT_NEAR(vp.viewParams().orbit.yawDegrees, cam0.yawDegrees - 50.0f * 0.4f, 1.0f);
+  moveTo(c);
+  io().MouseWheel = 2.0f;
+  frame();
+  io().MouseWheel = 0.0f;
+  frame();
+  EXPECT_LT(vp.viewParams().orbit.distance, cam0.distance);
+  EXPECT_EQ(app->document().undoCount(), undo0);  // views are not document edits
+
+  app->requestViewPreset(gl::ViewPreset::Side);
+  frame(2);
+  EXPECT_EQ(vp.viewParams().orbit.yawDegrees, 0.0f);
+  gl::ModelRenderer* r = app->modelRenderer();
+  ASSERT_NE(r, nullptr);
+  const glm::ivec2 size = vp.target().size();
+  const gl::CameraMatrices cm = gl::cameraMatrices(vp.viewParams(), size, r->photoFrame(), r->bounds());
+  for (int k : {5, 20, 33}) {
+    const glm::vec3 w(photoToWorld(model(), model().sections[k].center, 0.0));
+    const glm::vec3 px = gl::worldToPixel(cm, size, w);
+    const glm::vec2 screen = vp.screenMin() + glm::vec2(px) * (vp.screenSize() / glm::vec2(size));
+    moveTo(screen);
+    io().MouseDown[0] = true;
+    frame();
+    io().MouseDown[0] = false;
+    frame();
+    EXPECT_EQ(app->document().settings.currentSection, k);
+  }
+}
+
+// The fitted splines and their control points over the photo (toggle), and a click on the photo in the model stage
+// picks a section.
+TEST_F(EditorHeadless, SplinesOverPhotoAndPhotoClickPicksSection) {
+  buildSampleModel();
+  Document& doc = app->document();
+  app->setStage(Stage::Segmentation);
+  doc.settings.showMasks = false;
+  doc.settings.showContours = false;
+  doc.settings.showStrokes = false;
+  doc.settings.showSplines = false;
+  moveTo({5.0f, static_cast<float>(kDisplay.y) - 5.0f});
+  frame();
+  const Image without = screenshot();
+  doc.settings.showSplines = true;
+  frame();
+  const Image with = screenshot();
+  // Yellow-ish body outline pixels appear along the outline: sample the screen at the outline's points.
+  int changed = 0, samples = 0;
+  for (const glm::dvec2& q : model().bodyOutline.sample(64)) {
+    const glm::ivec2 s(glm::round(app->photoToScreen(glm::vec2(q) + 0.5f)));
+    ++samples;
+    if (std::memcmp(with.at(s.x, s.y), without.at(s.x, s.y), 3) != 0) ++changed;
+  }
+  EXPECT_GT(changed, samples * 3 / 4);
+
+  app->setStage(Stage::Model);
+  frame(2);
+  const int k = 12;
+  const glm::vec2 screen = app->photoToScreen(glm::vec2(model().sections[k].center) + 0.5f);
+  moveTo(screen);
+  io().MouseDown[0] = true;
+  frame();
+  io().MouseDown[0] = false;
+  frame();
+  EXPECT_EQ(doc.settings.currentSection, k);
+  EXPECT_EQ(doc.project().part(Part::Body).strokes.size(), 0u);  // the model stage does not paint
+}
+
+// File > Save model, then `fishmodel edit MODEL.glb` (openFile): the model stage opens editable on the model.
+TEST_F(EditorHeadless, SaveModelThenOpenItEditable) {
+  buildSampleModel();
+  const fs::path dir = fs::path(FISH_BINARY_DIR) / ("test_tmp_" + std::to_string(::getpid())) / "editor_headless_model";
+  fs::create_directories(dir);
+  const fs::path path = dir / "sample.glb";
+  ASSERT_TRUE(app->saveModel(path)) << app->message();
+  const FishModel saved = model();
+
+  app = std::make_unique<EditorApp>();
+  ASSERT_TRUE(app->openFile(path)) << app->message();
+  EXPECT_EQ(app->stage(), Stage::Model);
+  frame(3);
+  ASSERT_TRUE(app->document().hasModel());
+  EXPECT_EQ(model(), saved);
+  EXPECT_GT(app->viewport().renderCount(), 0);
+  EXPECT_EQ(app->document().project().photo.width, saved.photoWidth);
+  // Still editable: a section drag is one step.
+  const glm::vec2 p = app->sectionPanel().controlPointScreen(2);
+  drag(ImGuiMouseButton_Left, p, p + glm::vec2(20.0f, 0.0f));
+  EXPECT_EQ(app->document().undoLabel(), "Drag section point");
+  EXPECT_NE(model(), saved);
+  key(GLFW_KEY_Z, true);
+  EXPECT_EQ(model(), saved);
+
+  // A file that is not a model: the status bar says so and nothing changes.
+  std::ofstream(dir / "junk.glb") << "junk";
+  const std::size_t undo = app->document().undoCount();
+  EXPECT_FALSE(app->openFile(dir / "junk.glb"));
+  EXPECT_TRUE(app->messageIsError());
+  EXPECT_EQ(app->document().undoCount(), undo);
+  EXPECT_EQ(model(), saved);
+}
+
+// Parameter and fin changes through the app are one command each.
+TEST_F(EditorHeadless, ModelParamsAreOneCommandEach) {
+  buildSampleModel();
+  Document& doc = app->document();
+  const FishModel built = model();
+  ModelParams p = doc.modelParams();
+  p.sections = 20;
+  ASSERT_TRUE(app->setModelParams(p, "Sections"));
+  frame(2);
+  EXPECT_EQ(model().sections.size(), 20u);
+  ASSERT_FALSE(model().fins.empty());
+  ASSERT_TRUE(app->setFinSettings(0, FinSettings{5.0, 0.0, 30.0, 0.0}));
+  frame(2);
+  key(GLFW_KEY_Z, true);
+  key(GLFW_KEY_Z, true);
+  EXPECT_EQ(model(), built);
+}
+
+// A fin slider: the fin follows the slider live while it is held (preview, no command yet); the release pushes one
+// command; undo restores the model.
+TEST_F(EditorHeadless, FinSliderDragPreviewsLiveAndIsOneCommand) {
+  buildSampleModel();
+  Document& doc = app->document();
+  const FishModel built = model();
+  ASSERT_FALSE(built.fins.empty());
+  const std::string fin(partName(built.fins[0].kind));
+  // Open the fin's section of the panel.
+  const std::optional<glm::vec4> header = app->modelTools().itemRect(fin);
+  ASSERT_TRUE(header) << "no header for " << fin;
+  const glm::vec2 hc((header->x + header->z) * 0.5f, (header->y + header->w) * 0.5f);
+  moveTo({header->x + 30.0f, hc.y});
+  io().MouseDown[0] = true;
+  frame();
+  io().MouseDown[0] = false;
+  frame(2);
+  const std::optional<glm::vec4> r = app->modelTools().itemRect(fin + "/Opening");
+  ASSERT_TRUE(r) << "the fin's sliders did not open";
+  const float y = (r->y + r->w) * 0.5f, x0 = (r->x + r->z) * 0.5f;  // opening 0 sits mid-slider
+  const std::size_t undo0 = doc.undoCount();
+  const std::uint64_t uploads0 = app->modelView().uploads;
+  moveTo({x0, y});
+  io().MouseDown[0] = true;
+  frame();
+  for (int i = 1; i <= 6; ++i) moveTo({x0 + 10.0f * i, y});
+  EXPECT_EQ(doc.undoCount(), undo0);
+  EXPECT_EQ(model(), built);
+  EXPECT_GT(app->modelView().uploads, uploads0);  // the fins were re-uploaded from the preview
+  ASSERT_TRUE(app->modelView().preview);
+  EXPECT_GT(app->modelView().preview->fins[0].settings.openingDegrees, 5.0);
+  io().MouseDown[0] = false;
+  frame(2);
+  EXPECT_FALSE(app->modelView().preview);
+  ASSERT_EQ(doc.undoCount(), undo0 + 1);
+  EXPECT_EQ(doc.undoLabel(), "Fin placement");
+  EXPECT_GT(model().fins[0].settings.openingDegrees, 5.0);
+  key(GLFW_KEY_Z, true);
+  EXPECT_EQ(model(), built);
 }
 
 }  // namespace

@@ -155,6 +155,7 @@ struct EditorState {
   glm::vec2 canvasMin{0}, canvasSize{0}, offset{0};
   float zoom = 0;
   int photoW = 0, photoH = 0, strokes = -1;
+  bool modelStage = false, hasModel = false;
   glm::vec2 toWindow(glm::vec2 photo) const { return canvasMin + offset + photo * zoom; }
 };
 
@@ -195,6 +196,8 @@ std::optional<EditorState> readState(const fs::path& p) {
   st.photoW = static_cast<int>(photo[0]);
   st.photoH = static_cast<int>(photo[1]);
   st.strokes = static_cast<int>(strokes[0]);
+  st.modelStage = s.find("\"stage\":\"model\"") != std::string::npos;
+  st.hasModel = s.find("\"model\":true") != std::string::npos;
   return st;
 }
 
@@ -258,7 +261,7 @@ bool isStrokeRed(const std::uint8_t* c) { return c[0] > 170 && c[1] < 100 && c[2
 class EditorWindow : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    s_dir = fs::path(FISH_BINARY_DIR) / "test_tmp" / "editor_window";
+    s_dir = fs::path(FISH_BINARY_DIR) / ("test_tmp_" + std::to_string(::getpid())) / "editor_window";
     fs::remove_all(s_dir);
     fs::create_directories(s_dir);
     if (haveTool("Xvfb")) {
@@ -376,6 +379,48 @@ TEST_F(EditorWindow, MissingInputExits66WithoutAWindow) {
   std::string line;
   std::getline(log, line);
   EXPECT_NE(line.find("does_not_exist.png"), std::string::npos) << line;
+}
+
+// `fishmodel edit MODEL.glb` on a file from `fishmodel build` opens the model stage with the textured model in the
+// 3D viewport, and quits without asking (nothing was changed).
+TEST_F(EditorWindow, EditModelGlbOpensTheModelStage) {
+  const fs::path glb = s_dir / "sample_body.glb", state = s_dir / "model_state.json";
+  const auto [buildOut, buildRc] =
+      shell(std::string(FISHMODEL_EXE) + " build " + (kSample / "photo.png").string() +
+            " --part body=" + (kSample / "scribble_body.png").string() + " -o " + glb.string() + " 2>&1");
+  ASSERT_EQ(buildRc, 0) << buildOut;
+
+  Child app({FISHMODEL_EXE, "edit", glb.string()}, {"DISPLAY=" + s_display, "FISHMODEL_TEST_STATE=" + state.string()},
+            s_dir / "model.log");
+  ASSERT_TRUE(app.started());
+  const std::string env = "DISPLAY=" + s_display + " ";
+  const auto [wid, rc] = shell(env + "timeout 60 xdotool search --sync --onlyvisible --name '^fishmodel' | head -n 1");
+  ASSERT_EQ(rc, 0);
+  ASSERT_FALSE(wid.empty()) << "no fishmodel window appeared; log: " << (s_dir / "model.log");
+  const std::optional<EditorState> st =
+      waitState(state, [](const EditorState& s) { return s.hasModel && s.modelStage; }, 60s);
+  ASSERT_TRUE(st) << "the editor did not open the model stage";
+  EXPECT_EQ(st->photoW, 566);  // the model's photo frame
+  EXPECT_EQ(st->photoH, 256);
+  shell(env + "xdotool mousemove --window " + wid + " 5 795");
+  std::this_thread::sleep_for(700ms);
+  const Image shot = screenshot(s_display, wid, s_dir / "shot_model.png");
+  // The viewport (right of the tool panel, upper part of the window): pixels that are neither the viewport's
+  // background (41, 41, 46) nor the panels' (15, 15, 15) are the model.
+  int model = 0, total = 0;
+  for (int y = 40; y < 440; y += 2)
+    for (int x = 360; x < 1270; x += 2) {
+      const std::uint8_t* p = shot.at(x, y);
+      auto near = [p](int r, int g, int b) {
+        return std::abs(p[0] - r) <= 6 && std::abs(p[1] - g) <= 6 && std::abs(p[2] - b) <= 6;
+      };
+      ++total;
+      if (!near(41, 41, 46) && !near(15, 15, 15)) ++model;
+    }
+  EXPECT_GT(model, total / 50) << "no model in the viewport; see " << (s_dir / "shot_model.png");
+  shell(env + "xdotool key --clearmodifiers ctrl+q");
+  ASSERT_TRUE(app.wait(30s)) << "fishmodel did not quit on Ctrl+Q";
+  EXPECT_EQ(app.status(), 0);
 }
 
 }  // namespace

@@ -11,3 +11,21 @@ fish_add_gtest(model_tests
 add_executable(model_bench model_bench.cpp)
 target_link_libraries(model_bench PRIVATE fish_geom fish_seg benchmark::benchmark fish_warnings)
 target_compile_definitions(model_bench PRIVATE FISH_DATA_DIR="${FISH_DATA_DIR}")
+
+# Blendshapes: canonical layout, blends, the missing-fin rule, the body silhouette path, the CPU rasteriser oracle.
+fish_add_gtest(blend_tests
+  SOURCES blend_test.cpp
+  LIBS fish_geom
+  LABELS unit)
+
+# Weight optimisers: the paper's method, the simplex descent, known-weight recovery on the CPU objective.
+fish_add_gtest(optimize_tests
+  SOURCES optimize_test.cpp
+  LIBS fish_geom
+  LABELS unit)
+
+# Blends and weight fitting on the shared photo set's fish (truth masks built as bodies).
+fish_add_gtest(blend_dataset_tests
+  SOURCES blend_dataset_test.cpp
+  LIBS fish_geom fish_seg
+  LABELS unit)

@@ -32,3 +32,12 @@ fish_add_gtest(gl_model_golden_test SOURCES model_golden_test.cpp LIBS fish_gl f
 add_executable(render_bench render_bench.cpp)
 target_link_libraries(render_bench PRIVATE fish_gl fish_seg benchmark::benchmark fish_warnings)
 target_compile_definitions(render_bench PRIVATE FISH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The fit's silhouette evaluator: the GPU XOR count against a CPU rasterizer (stated boundary-pixel budget), the
+# three counting paths against each other, placement, bad input, state restoration.
+fish_add_gtest(gl_silhouette_evaluator_test SOURCES silhouette_evaluator_test.cpp LIBS fish_gl LABELS gl)
+
+# Weight fitting in the paper's setting (11 models, 341x213, 315 iterations) and the per-path E cost (prints only).
+add_executable(fit_bench fit_bench.cpp)
+target_link_libraries(fit_bench PRIVATE fish_gl fish_seg benchmark::benchmark fish_warnings)
+target_compile_definitions(fit_bench PRIVATE FISH_DATA_DIR="${FISH_DATA_DIR}")

@@ -31,3 +31,40 @@ else()
     COMMAND sh -c "echo 'node (Node.js) not found: install nodejs and run npm ci --prefix tests/io' >&2; exit 1")
 endif()
 set_tests_properties(io_model_gltf_validator PROPERTIES LABELS "io;node" FIXTURES_REQUIRED io_glb_samples)
+
+# The model database folder and its index.
+fish_add_gtest(io_model_database_test SOURCES model_database_test.cpp
+  LIBS fish_io fish_geom fish_seg nlohmann_json::nlohmann_json LABELS io)
+
+# Morph-target export: read back with tinygltf (counts, names, weights); the Khronos validator on a sample.
+fish_add_gtest(io_morph_export_test SOURCES morph_export_test.cpp
+  LIBS fish_io fish_geom fish_seg LABELS io)
+target_include_directories(io_morph_export_test SYSTEM PRIVATE
+  $<TARGET_PROPERTY:TinyGLTF::TinyGLTF,INTERFACE_INCLUDE_DIRECTORIES>)
+target_compile_definitions(io_morph_export_test PRIVATE TINYGLTF_NO_STB_IMAGE TINYGLTF_NO_STB_IMAGE_WRITE
+  TINYGLTF_NO_EXTERNAL_IMAGE TINYGLTF_NO_FS)
+add_executable(morph_glb_sample morph_glb_sample.cpp)
+target_link_libraries(morph_glb_sample PRIVATE fish_io fish_geom fish_seg fish_warnings)
+target_include_directories(morph_glb_sample PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+set(FISH_MORPH_SAMPLE_DIR "${CMAKE_CURRENT_BINARY_DIR}/morph_samples")
+add_test(NAME io_morph_glb_sample COMMAND morph_glb_sample "${FISH_MORPH_SAMPLE_DIR}")
+set_tests_properties(io_morph_glb_sample PROPERTIES LABELS io FIXTURES_SETUP io_morph_samples)
+if(FISH_NODE_EXECUTABLE)
+  add_test(NAME io_morph_gltf_validator
+    COMMAND "${FISH_NODE_EXECUTABLE}" "${CMAKE_CURRENT_SOURCE_DIR}/gltf_validate.mjs"
+      "${FISH_MORPH_SAMPLE_DIR}/morph_targets.glb")
+else()
+  add_test(NAME io_morph_gltf_validator
+    COMMAND sh -c "echo 'node (Node.js) not found: install nodejs and run npm ci --prefix tests/io' >&2; exit 1")
+endif()
+set_tests_properties(io_morph_gltf_validator PROPERTIES LABELS "io;node" FIXTURES_REQUIRED io_morph_samples)
+# three.js' GLTFLoader (npm three, pinned in package.json) sees the targets, their names and the weights.
+if(FISH_NODE_EXECUTABLE)
+  add_test(NAME io_morph_three_loader
+    COMMAND "${FISH_NODE_EXECUTABLE}" "${CMAKE_CURRENT_SOURCE_DIR}/three_morph_check.mjs"
+      "${FISH_MORPH_SAMPLE_DIR}/morph_targets.glb" "round,boxy,egg" "0.5,0.3,0.2")
+else()
+  add_test(NAME io_morph_three_loader
+    COMMAND sh -c "echo 'node (Node.js) not found: install nodejs and run npm ci --prefix tests/io' >&2; exit 1")
+endif()
+set_tests_properties(io_morph_three_loader PROPERTIES LABELS "io;node" FIXTURES_REQUIRED io_morph_samples)

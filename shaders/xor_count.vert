@@ -1,0 +1,8 @@
+#version 450 core
+// One triangle covering the whole viewport (no vertex buffer: gl_VertexID 0, 1, 2); the scissor box limits it to
+// the counted region.
+
+void main() {
+  vec2 p = vec2(float((gl_VertexID & 1) << 2) - 1.0, float((gl_VertexID & 2) << 1) - 1.0);
+  gl_Position = vec4(p, 0.0, 1.0);
+}

@@ -1,0 +1,823 @@
+// Blendshapes: FishModel <-> canonical layout, weighted blends, and the body-only silhouette path of the fitting.
+#include "blend.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <string>
+
+#include <glm/geometric.hpp>
+
+#include "error.h"
+#include "model_builder.h"
+
+namespace fish {
+
+namespace {
+
+constexpr double kDegToRad = std::numbers::pi / 180.0;
+
+[[noreturn]] void dataError(const std::string& m) { throw Error(ExitCode::DataErr, m); }
+
+inline double cross2(glm::dvec2 a, glm::dvec2 b) { return a.x * b.y - a.y * b.x; }
+
+// The axis of a frame: direction from headRight + tilt (the BodyAxis convention).
+BodyAxis frameAxis(const CanonicalFrame& f) {
+  BodyAxis ax;
+  ax.headRight = f.headRight;
+  ax.tiltDegrees = f.tiltDegrees;
+  const double t = f.tiltDegrees * kDegToRad;
+  const glm::dvec2 d = f.headRight ? glm::dvec2(std::cos(t), std::sin(t)) : glm::dvec2(-std::cos(t), std::sin(t));
+  ax.tail = f.tail;
+  ax.snout = f.tail + f.length * d;
+  return ax;
+}
+
+// Photo <-> canonical for one axis (body length L = axis length).
+// yScale stretches canonical y (FromCanonicalOptions::heightScale).
+struct Mapper {
+  glm::dvec2 tail, dir, up;
+  double len, yScale;
+  explicit Mapper(const BodyAxis& ax, double ys = 1.0)
+      : tail(ax.tail), dir(ax.direction()), up(ax.normalUp()), len(ax.length()), yScale(ys) {}
+  glm::dvec2 toCanon(glm::dvec2 p) const {
+    const glm::dvec2 r = p - tail;
+    return {glm::dot(r, dir) / len, glm::dot(r, up) / (len * yScale)};
+  }
+  glm::dvec2 toPhoto(glm::dvec2 c) const { return tail + (c.x * len) * dir + (c.y * yScale * len) * up; }
+};
+
+// Resamples a closed polyline to n points equal arc length apart, starting at poly[start].
+template <std::size_t N>
+void resampleClosed(const std::vector<glm::dvec2>& poly, std::size_t start, std::array<glm::dvec2, N>& out) {
+  const std::size_t m = poly.size();
+  std::vector<double> cum(m + 1, 0.0);
+  for (std::size_t i = 0; i < m; ++i)
+    cum[i + 1] = cum[i] + glm::length(poly[(start + i + 1) % m] - poly[(start + i) % m]);
+  const double total = cum[m];
+  std::size_t seg = 0;
+  for (std::size_t k = 0; k < N; ++k) {
+    const double target = total * static_cast<double>(k) / N;
+    while (seg + 1 < m && cum[seg + 1] <= target) ++seg;
+    const double len = cum[seg + 1] - cum[seg];
+    const double t = len > 0.0 ? (target - cum[seg]) / len : 0.0;
+    const glm::dvec2 a = poly[(start + seg) % m], b = poly[(start + seg + 1) % m];
+    out[k] = k == 0 ? a : a + t * (b - a);
+  }
+}
+
+// Control points of the closed uniform cubic B-spline interpolating q at t = j / n:
+// (P[j-1] + 4 P[j] + P[j+1]) / 6 = q[j]. Jacobi iterations (diagonally dominant, error halves per sweep).
+ClosedBSpline interpolatingSpline(const std::vector<glm::dvec2>& q) {
+  const std::size_t n = q.size();
+  std::vector<glm::dvec2> p(q), next(n);
+  for (int it = 0; it < 80; ++it) {
+    for (std::size_t j = 0; j < n; ++j) next[j] = (6.0 * q[j] - p[(j + n - 1) % n] - p[(j + 1) % n]) / 4.0;
+    p.swap(next);
+  }
+  return ClosedBSpline{p};
+}
+
+// Bilinear RGBA sample at continuous pixel coordinates (pixel centres at integers); outside = 0.
+void sampleRGBA(const Image& img, double x, double y, double out[4]) {
+  out[0] = out[1] = out[2] = out[3] = 0.0;
+  if (img.empty() || !std::isfinite(x) || !std::isfinite(y)) return;
+  const double fx = std::floor(x), fy = std::floor(y);
+  const double tx = x - fx, ty = y - fy;
+  const int x0 = static_cast<int>(std::clamp(fx, -2.0, 1e9)), y0 = static_cast<int>(std::clamp(fy, -2.0, 1e9));
+  const double wts[4] = {(1 - tx) * (1 - ty), tx * (1 - ty), (1 - tx) * ty, tx * ty};
+  const int xs[4] = {x0, x0 + 1, x0, x0 + 1}, ys[4] = {y0, y0, y0 + 1, y0 + 1};
+  for (int i = 0; i < 4; ++i) {
+    if (xs[i] < 0 || ys[i] < 0 || xs[i] >= img.width || ys[i] >= img.height || wts[i] == 0.0) continue;
+    const std::uint8_t* px = img.at(xs[i], ys[i]);
+    for (int c = 0; c < 4; ++c) out[c] += wts[i] * px[c];
+  }
+}
+
+void putRGBA(Image& img, int x, int y, const double v[4]) {
+  std::uint8_t* px = img.at(x, y);
+  for (int c = 0; c < 4; ++c) px[c] = static_cast<std::uint8_t>(std::clamp(std::lround(v[c]), 0L, 255L));
+}
+
+// Lowest and highest ring sample (offset + u) of a canonical section, S samples at t = j / S.
+void sectionExtent(const CanonicalSection& s, double& lo, double& hi) {
+  ClosedBSpline sp;
+  sp.control.assign(s.shape.begin(), s.shape.end());
+  lo = std::numeric_limits<double>::infinity();
+  hi = -lo;
+  for (int j = 0; j < kCanonSectionSamples; ++j) {
+    const double u = sp.eval(static_cast<double>(j) / kCanonSectionSamples).x;
+    lo = std::min(lo, u);
+    hi = std::max(hi, u);
+  }
+  lo += s.offset;
+  hi += s.offset;
+}
+
+// The outline points with the smallest and largest x (the loft's apexes).
+void outlineTips(const std::array<glm::dvec2, kCanonOutlinePoints>& o, glm::dvec2& tail, glm::dvec2& snout) {
+  tail = snout = o[0];
+  for (const glm::dvec2 p : o) {
+    if (p.x < tail.x) tail = p;
+    if (p.x > snout.x) snout = p;
+  }
+}
+
+// Vertical extent of the body at x (canonical), for the texture layout.
+struct BodyProfile {
+  std::array<double, kCanonSections> lo{}, hi{};
+  glm::dvec2 tailTip{0.0}, snoutTip{0.0};
+  explicit BodyProfile(const CanonicalModel& m) {
+    for (int k = 0; k < kCanonSections; ++k) sectionExtent(m.sections[k], lo[k], hi[k]);
+    outlineTips(m.outline, tailTip, snoutTip);
+  }
+  static double xk(int k) { return (k + 0.5) / kCanonSections; }
+  bool at(double x, double& l, double& h) const {
+    if (x < tailTip.x || x > snoutTip.x) return false;
+    if (x <= xk(0)) {
+      const double d = xk(0) - tailTip.x, t = d > 0 ? (x - tailTip.x) / d : 1.0;
+      l = tailTip.y + t * (lo[0] - tailTip.y);
+      h = tailTip.y + t * (hi[0] - tailTip.y);
+    } else if (x >= xk(kCanonSections - 1)) {
+      const double d = snoutTip.x - xk(kCanonSections - 1), t = d > 0 ? (snoutTip.x - x) / d : 1.0;
+      l = snoutTip.y + t * (lo[kCanonSections - 1] - snoutTip.y);
+      h = snoutTip.y + t * (hi[kCanonSections - 1] - snoutTip.y);
+    } else {
+      const double f = x * kCanonSections - 0.5;
+      const int k = std::clamp(static_cast<int>(std::floor(f)), 0, kCanonSections - 2);
+      const double t = f - k;
+      l = lo[k] + t * (lo[k + 1] - lo[k]);
+      h = hi[k] + t * (hi[k + 1] - hi[k]);
+    }
+    return h > l;
+  }
+};
+
+CanonicalSection canonSection(const BodySection& s, const Mapper& mp) {
+  CanonicalSection c;
+  c.offset = glm::dot(s.center - mp.tail, mp.up) / mp.len;
+  c.a = s.a / mp.len;
+  c.b = s.b / mp.len;
+  if (s.shape.size() == kCanonSectionPoints) {
+    for (int j = 0; j < kCanonSectionPoints; ++j) c.shape[j] = s.shape.control[j] / mp.len;
+  } else {
+    std::vector<glm::dvec2> pts = s.shape.sample(64);
+    for (glm::dvec2& p : pts) p /= mp.len;
+    const SplineFitResult fit = fitClosedBSpline(pts, kCanonSectionPoints, 2);
+    for (int j = 0; j < kCanonSectionPoints; ++j) c.shape[j] = fit.spline.control[j];
+  }
+  return c;
+}
+
+CanonicalSection lerpSection(const CanonicalSection& a, const CanonicalSection& b, double t) {
+  CanonicalSection c;
+  c.offset = a.offset + t * (b.offset - a.offset);
+  c.a = a.a + t * (b.a - a.a);
+  c.b = a.b + t * (b.b - a.b);
+  for (int j = 0; j < kCanonSectionPoints; ++j) c.shape[j] = a.shape[j] + t * (b.shape[j] - a.shape[j]);
+  return c;
+}
+
+int finSlot(Part p) {
+  for (std::size_t i = 0; i < kCanonFinKinds.size(); ++i)
+    if (kCanonFinKinds[i] == p) return static_cast<int>(i);
+  return -1;
+}
+
+// Fin-local <-> canonical.
+struct FinFrame {
+  glm::dvec2 mid, X, Y;
+  glm::dvec2 toLocal(glm::dvec2 c) const { return {glm::dot(c - mid, X), glm::dot(c - mid, Y)}; }
+  glm::dvec2 toCanon(glm::dvec2 l) const { return mid + l.x * X + l.y * Y; }
+};
+
+template <std::size_t N>
+void boundsOf(const std::array<glm::dvec2, N>& pts, glm::dvec2& lo, glm::dvec2& hi) {
+  lo = hi = pts[0];
+  for (const glm::dvec2 p : pts) {
+    lo = glm::min(lo, p);
+    hi = glm::max(hi, p);
+  }
+}
+
+CanonicalFin canonFin(const FinModel& f, const Mapper& mp, bool headRight) {
+  CanonicalFin c;
+  c.present = true;
+  c.paired = f.paired;
+  glm::dvec2 A = mp.toCanon(f.baseA), B = mp.toCanon(f.baseB);
+  const std::vector<glm::dvec2> dense = f.outline.sample(std::max(64, 16 * f.outline.size()));
+  std::vector<glm::dvec2> cd(dense.size());
+  glm::dvec2 centroid(0.0);
+  for (std::size_t i = 0; i < dense.size(); ++i) {
+    cd[i] = mp.toCanon(dense[i]);
+    centroid += cd[i];
+  }
+  centroid /= static_cast<double>(cd.size());
+  FinFrame fr;
+  fr.mid = 0.5 * (A + B);
+  glm::dvec2 d = B - A;
+  if (glm::length(d) < 1e-12) d = {1.0, 0.0};
+  d = glm::normalize(d);
+  if (cross2(d, centroid - fr.mid) < 0.0) {
+    std::swap(A, B);
+    d = -d;
+  }
+  fr.X = d;
+  fr.Y = {-d.y, d.x};
+  std::vector<glm::dvec2> local(cd.size());
+  for (std::size_t i = 0; i < cd.size(); ++i) local[i] = fr.toLocal(cd[i]);
+  if (polygonArea(local) < 0.0) std::reverse(local.begin(), local.end());
+  const glm::dvec2 start = fr.toLocal(A);
+  std::size_t best = 0;
+  for (std::size_t i = 1; i < local.size(); ++i)
+    if (glm::length(local[i] - start) < glm::length(local[best] - start)) best = i;
+  resampleClosed(local, best, c.outline);
+  c.baseHalf = 0.5 * glm::length(B - A);
+  c.attach = fr.mid;
+  c.baseDir = d;
+  c.depth = f.depth / mp.len;
+  c.settings.along = f.settings.along / mp.len;
+  c.settings.up = f.settings.up / mp.len;
+  c.settings.openingDegrees = f.settings.openingDegrees;
+  c.settings.tiltDegrees = headRight ? f.settings.tiltDegrees : -f.settings.tiltDegrees;
+  if (!f.texture.empty()) {
+    glm::dvec2 lo, hi;
+    boundsOf(c.outline, lo, hi);
+    c.texture = Image(kCanonFinTex, kCanonFinTex, 4);
+    for (int j = 0; j < kCanonFinTex; ++j)
+      for (int i = 0; i < kCanonFinTex; ++i) {
+        const glm::dvec2 l(lo.x + (i + 0.5) / kCanonFinTex * (hi.x - lo.x),
+                           hi.y - (j + 0.5) / kCanonFinTex * (hi.y - lo.y));
+        const glm::dvec2 p = mp.toPhoto(fr.toCanon(l));
+        double v[4];
+        sampleRGBA(f.texture, p.x, p.y, v);
+        putRGBA(c.texture, i, j, v);
+      }
+  }
+  return c;
+}
+
+bool finite2(glm::dvec2 v) { return std::isfinite(v.x) && std::isfinite(v.y); }
+
+}  // namespace
+
+CanonicalModel toCanonical(const FishModel& model) {
+  checkModel(model);
+  CanonicalModel c;
+  const Mapper mp(model.axis);
+  c.frame = {model.photoWidth, model.photoHeight, model.axis.tail, mp.len, model.axis.headRight,
+             model.axis.tiltDegrees};
+  c.depthRatio = model.params.depthRatio;
+  c.depthScale = model.params.depthScale;
+
+  // Outline: dense samples, counter-clockwise in the canonical frame, from the snout-most point.
+  std::vector<glm::dvec2> dense = model.bodyOutline.sample(std::max(256, 32 * model.bodyOutline.size()));
+  for (glm::dvec2& p : dense) p = mp.toCanon(p);
+  if (polygonArea(dense) < 0.0) std::reverse(dense.begin(), dense.end());
+  std::size_t tip = 0, tailTip = 0;
+  for (std::size_t i = 1; i < dense.size(); ++i) {
+    if (dense[i].x > dense[tip].x) tip = i;
+    if (dense[i].x < dense[tailTip].x) tailTip = i;
+  }
+
+  // Sections: linear interpolation along s between the model's sections; beyond the first/last one, towards a
+  // section of size zero at the outline's tip (so a model with fewer sections keeps its ends' shape).
+  std::vector<CanonicalSection> src;
+  src.reserve(model.sections.size());
+  for (const BodySection& s : model.sections) src.push_back(canonSection(s, mp));
+  const std::size_t K = src.size();
+  // Size ~ sqrt(distance to the tip), the profile of a rounded (elliptical) end.
+  auto shrinkTo = [](const CanonicalSection& s, glm::dvec2 tipPoint, double t) {
+    CanonicalSection z;
+    z.offset = tipPoint.y;
+    return lerpSection(s, z, 1.0 - std::sqrt(1.0 - t));
+  };
+  for (int k = 0; k < kCanonSections; ++k) {
+    const double x = (k + 0.5) / kCanonSections;
+    const double s0 = model.sections.front().s, s1 = model.sections.back().s;
+    if (x == s0) {
+      c.sections[k] = src.front();
+    } else if (x == s1) {
+      c.sections[k] = src.back();
+    } else if (x < s0) {
+      const double d = s0 - dense[tailTip].x;
+      c.sections[k] = d > 0.0 ? shrinkTo(src.front(), dense[tailTip], std::clamp((s0 - x) / d, 0.0, 1.0)) : src.front();
+    } else if (x > s1) {
+      const double d = dense[tip].x - s1;
+      c.sections[k] = d > 0.0 ? shrinkTo(src.back(), dense[tip], std::clamp((x - s1) / d, 0.0, 1.0)) : src.back();
+    } else {
+      std::size_t i = 0;
+      while (i + 2 < K && model.sections[i + 1].s <= x) ++i;
+      const double s0 = model.sections[i].s, s1 = model.sections[i + 1].s;
+      const double t = (x - s0) / (s1 - s0);
+      c.sections[k] = t == 0.0 ? src[i] : lerpSection(src[i], src[i + 1], t);
+    }
+  }
+
+  resampleClosed(dense, tip, c.outline);
+  c.fitMeanError = model.fitMeanError / mp.len;
+  c.fitMaxError = model.fitMaxError / mp.len;
+
+  if (!model.bodyTexture.empty()) {
+    const BodyProfile prof(c);
+    c.bodyTexture = Image(kCanonBodyTexW, kCanonBodyTexH, 4);
+    for (int i = 0; i < kCanonBodyTexW; ++i) {
+      const double x = (i + 0.5) / kCanonBodyTexW;
+      double lo = 0, hi = 0;
+      if (!prof.at(x, lo, hi)) continue;
+      for (int j = 0; j < kCanonBodyTexH; ++j) {
+        const double h = 1.0 - (j + 0.5) / kCanonBodyTexH;
+        const glm::dvec2 p = mp.toPhoto({x, lo + h * (hi - lo)});
+        double v[4];
+        sampleRGBA(model.bodyTexture, p.x, p.y, v);
+        putRGBA(c.bodyTexture, i, j, v);
+      }
+    }
+  }
+
+  for (const FinModel& f : model.fins) {
+    const int slot = finSlot(f.kind);
+    if (slot < 0) dataError("toCanonical: a fin of kind " + std::string(partName(f.kind)));
+    if (c.fins[slot].present) dataError("toCanonical: two " + std::string(partName(f.kind)) + " fins");
+    c.fins[slot] = canonFin(f, mp, model.axis.headRight);
+  }
+  return c;
+}
+
+FishModel fromCanonical(const CanonicalModel& cm, const FromCanonicalOptions& options) {
+  const CanonicalFrame& fr = options.frame.photoWidth > 0 ? options.frame : cm.frame;
+  if (fr.photoWidth <= 0 || fr.photoHeight <= 0 || !(fr.length > 0.0) || !std::isfinite(fr.length) ||
+      !finite2(fr.tail) || !std::isfinite(fr.tiltDegrees))
+    dataError("fromCanonical: bad frame (photo " + std::to_string(fr.photoWidth) + " x " +
+              std::to_string(fr.photoHeight) + ", length " + std::to_string(fr.length) + ")");
+  FishModel m;
+  m.photoWidth = fr.photoWidth;
+  m.photoHeight = fr.photoHeight;
+  m.params.sections = kCanonSections;
+  m.params.sectionPoints = kCanonSectionPoints;
+  m.params.sectionSamples = options.sectionSamples;
+  m.params.bodySplinePoints = kCanonOutlinePoints;
+  m.params.finSplinePoints = kCanonFinPoints;
+  m.params.depthRatio = cm.depthRatio;
+  m.params.depthScale = cm.depthScale;
+  m.params.headRight = fr.headRight;
+  m.params.tiltDegrees = fr.tiltDegrees;
+  if (!(options.heightScale > 0.0) || !std::isfinite(options.heightScale))
+    dataError("fromCanonical: the height scale must be > 0");
+  m.axis = frameAxis(fr);
+  const Mapper mp(m.axis, options.heightScale);
+  const double L = mp.len, hs = options.heightScale;
+
+  for (int k = 0; k < kCanonSections; ++k) {
+    const CanonicalSection& s = cm.sections[k];
+    BodySection b;
+    b.s = (k + 0.5) / kCanonSections;
+    b.center = mp.toPhoto({b.s, s.offset});
+    b.a = s.a * L * hs;
+    b.b = s.b * L;
+    b.shape.control.resize(kCanonSectionPoints);
+    for (int j = 0; j < kCanonSectionPoints; ++j) b.shape.control[j] = {s.shape[j].x * L * hs, s.shape[j].y * L};
+    m.sections.push_back(std::move(b));
+  }
+  std::vector<glm::dvec2> q(cm.outline.size());
+  for (std::size_t i = 0; i < q.size(); ++i) q[i] = mp.toPhoto(cm.outline[i]);
+  m.bodyOutline = interpolatingSpline(q);
+  m.fitMeanError = cm.fitMeanError * L;
+  m.fitMaxError = cm.fitMaxError * L;
+
+  const int W = fr.photoWidth, H = fr.photoHeight;
+  if (!cm.bodyTexture.empty()) {
+    const BodyProfile prof(cm);
+    m.bodyTexture = Image(W, H, 4);
+    glm::dvec2 lo(1e300), hi(-1e300);
+    for (const glm::dvec2 p : q) {
+      lo = glm::min(lo, p);
+      hi = glm::max(hi, p);
+    }
+    const int x0 = std::max(0, static_cast<int>(std::floor(lo.x)) - 1);
+    const int x1 = std::min(W - 1, static_cast<int>(hi.x) + 2);
+    const int y0 = std::max(0, static_cast<int>(std::floor(lo.y)) - 1);
+    const int y1 = std::min(H - 1, static_cast<int>(hi.y) + 2);
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x) {
+        const glm::dvec2 c = mp.toCanon({static_cast<double>(x), static_cast<double>(y)});
+        double l = 0, h = 0;
+        if (!prof.at(c.x, l, h)) continue;
+        const double t = (c.y - l) / (h - l);
+        if (t < -0.05 || t > 1.05) continue;  // a pixel outside the body's extent at this x (half a texel slack)
+        double v[4];
+        sampleRGBA(cm.bodyTexture, c.x * kCanonBodyTexW - 0.5, std::clamp((1.0 - t) * kCanonBodyTexH - 0.5, 0.0,
+                                                                           kCanonBodyTexH - 1.0), v);
+        putRGBA(m.bodyTexture, x, y, v);
+      }
+  }
+
+  for (std::size_t slot = 0; slot < kCanonFinKinds.size(); ++slot) {
+    const CanonicalFin& cf = cm.fins[slot];
+    if (!cf.present) continue;
+    FinModel f;
+    f.kind = kCanonFinKinds[slot];
+    f.paired = cf.paired;
+    FinFrame ff;
+    ff.mid = cf.attach;
+    ff.X = glm::length(cf.baseDir) > 1e-12 ? glm::normalize(cf.baseDir) : glm::dvec2(1.0, 0.0);
+    ff.Y = {-ff.X.y, ff.X.x};
+    std::vector<glm::dvec2> fq(cf.outline.size());
+    for (std::size_t i = 0; i < fq.size(); ++i) fq[i] = mp.toPhoto(ff.toCanon(cf.outline[i]));
+    f.outline = interpolatingSpline(fq);
+    f.baseA = mp.toPhoto(ff.toCanon({-cf.baseHalf, 0.0}));
+    f.baseB = mp.toPhoto(ff.toCanon({cf.baseHalf, 0.0}));
+    f.depth = cf.depth * L;
+    f.settings.along = cf.settings.along * L;
+    f.settings.up = cf.settings.up * L;
+    f.settings.openingDegrees = cf.settings.openingDegrees;
+    f.settings.tiltDegrees = fr.headRight ? cf.settings.tiltDegrees : -cf.settings.tiltDegrees;
+    if (!cf.texture.empty()) {
+      glm::dvec2 llo, lhi;
+      boundsOf(cf.outline, llo, lhi);
+      f.texture = Image(W, H, 4);
+      glm::dvec2 lo(1e300), hi(-1e300);
+      for (const glm::dvec2 p : fq) {
+        lo = glm::min(lo, p);
+        hi = glm::max(hi, p);
+      }
+      const int x0 = std::max(0, static_cast<int>(std::floor(lo.x)) - 1);
+      const int x1 = std::min(W - 1, static_cast<int>(hi.x) + 2);
+      const int y0 = std::max(0, static_cast<int>(std::floor(lo.y)) - 1);
+      const int y1 = std::min(H - 1, static_cast<int>(hi.y) + 2);
+      const glm::dvec2 ext = lhi - llo;
+      if (ext.x > 0 && ext.y > 0)
+        for (int y = y0; y <= y1; ++y)
+          for (int x = x0; x <= x1; ++x) {
+            const glm::dvec2 l = ff.toLocal(mp.toCanon({static_cast<double>(x), static_cast<double>(y)}));
+            const double u = (l.x - llo.x) / ext.x * kCanonFinTex - 0.5, v = (lhi.y - l.y) / ext.y * kCanonFinTex - 0.5;
+            if (u < -1.0 || v < -1.0 || u > kCanonFinTex || v > kCanonFinTex) continue;
+            double px[4];
+            sampleRGBA(cf.texture, std::clamp(u, 0.0, kCanonFinTex - 1.0), std::clamp(v, 0.0, kCanonFinTex - 1.0), px);
+            putRGBA(f.texture, x, y, px);
+          }
+    }
+    m.fins.push_back(std::move(f));
+  }
+  checkModel(m);
+  return m;
+}
+
+// ---- blend ------------------------------------------------------------------------------------------------------
+
+namespace {
+
+// acc += w * x for the length-like quantities of a section/fin.
+void addSection(CanonicalSection& acc, const CanonicalSection& s, double w) {
+  acc.offset += w * s.offset;
+  acc.a += w * s.a;
+  acc.b += w * s.b;
+  for (int j = 0; j < kCanonSectionPoints; ++j) acc.shape[j] += w * s.shape[j];
+}
+
+// Weighted average of same-size RGBA images (weights summing to 1); images that are empty are skipped and the rest
+// renormalised. Empty when all are empty.
+Image blendImages(const std::vector<const Image*>& imgs, const std::vector<double>& w) {
+  double total = 0.0;
+  const Image* first = nullptr;
+  for (std::size_t i = 0; i < imgs.size(); ++i)
+    if (!imgs[i]->empty() && w[i] > 0.0) {
+      total += w[i];
+      if (!first) first = imgs[i];
+    }
+  if (!first) return {};
+  Image out(first->width, first->height, first->channels);
+  std::vector<double> acc(out.pixels.size(), 0.0);
+  for (std::size_t i = 0; i < imgs.size(); ++i) {
+    if (imgs[i]->empty() || !(w[i] > 0.0) || imgs[i]->pixels.size() != acc.size()) continue;
+    const double ww = w[i] / total;
+    const std::vector<std::uint8_t>& p = imgs[i]->pixels;
+    for (std::size_t k = 0; k < acc.size(); ++k) acc[k] += ww * p[k];
+  }
+  for (std::size_t k = 0; k < acc.size(); ++k)
+    out.pixels[k] = static_cast<std::uint8_t>(std::clamp(std::lround(acc[k]), 0L, 255L));
+  return out;
+}
+
+}  // namespace
+
+CanonicalModel blend(const std::vector<const CanonicalModel*>& models, const std::vector<double>& weights,
+                     bool normalise) {
+  if (models.empty()) throw Error(ExitCode::Usage, "blend: no models");
+  if (models.size() != weights.size())
+    throw Error(ExitCode::Usage, "blend: " + std::to_string(models.size()) + " models but " +
+                                     std::to_string(weights.size()) + " weights");
+  double sum = 0.0;
+  for (std::size_t i = 0; i < weights.size(); ++i) {
+    if (!models[i]) throw Error(ExitCode::Usage, "blend: null model");
+    if (!std::isfinite(weights[i]) || weights[i] < 0.0)
+      dataError("blend: weight " + std::to_string(i) + " is " + std::to_string(weights[i]) +
+                " (weights must be finite and >= 0)");
+    sum += weights[i];
+  }
+  if (!(sum > 0.0)) dataError("blend: the weights sum to 0");
+  const std::size_t n = models.size();
+  // Every canonical quantity is in body lengths, so the blend itself is always the affine one; a raw (unnormalised)
+  // sum scales the whole fish, which is the frame's length.
+  std::vector<double> wn(n);
+  for (std::size_t i = 0; i < n; ++i) wn[i] = weights[i] / sum;
+  const std::vector<double>& wl = wn;
+
+  CanonicalModel out;
+  std::size_t heaviest = 0;
+  for (std::size_t i = 1; i < n; ++i)
+    if (weights[i] > weights[heaviest]) heaviest = i;
+  out.frame = models[heaviest]->frame;
+  if (!normalise) out.frame.length *= sum;
+  out.depthRatio = 0.0;
+  out.depthScale = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const CanonicalModel& m = *models[i];
+    out.depthRatio += wn[i] * m.depthRatio;
+    out.depthScale += wn[i] * m.depthScale;
+    for (int k = 0; k < kCanonSections; ++k) addSection(out.sections[k], m.sections[k], wl[i]);
+    for (int j = 0; j < kCanonOutlinePoints; ++j) out.outline[j] += wl[i] * m.outline[j];
+    out.fitMeanError += wl[i] * m.fitMeanError;
+    out.fitMaxError += wl[i] * m.fitMaxError;
+  }
+  {
+    std::vector<const Image*> imgs(n);
+    for (std::size_t i = 0; i < n; ++i) imgs[i] = &models[i]->bodyTexture;
+    out.bodyTexture = blendImages(imgs, wn);
+  }
+
+  // Fins: the missing-fin rule (see blend.h).
+  for (std::size_t slot = 0; slot < kCanonFinKinds.size(); ++slot) {
+    double has = 0.0, pairedW = 0.0;
+    for (std::size_t i = 0; i < n; ++i)
+      if (models[i]->fins[slot].present) {
+        has += wn[i];
+        if (models[i]->fins[slot].paired) pairedW += wn[i];
+      }
+    if (!(has >= 0.5)) continue;
+    CanonicalFin& f = out.fins[slot];
+    f.present = true;
+    f.paired = pairedW >= 0.5 * has;
+    f.baseDir = {0.0, 0.0};
+    std::vector<const Image*> imgs;
+    std::vector<double> iw;
+    int contributors = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const CanonicalFin& g = models[i]->fins[slot];
+      if (!g.present) continue;
+      const double a = wn[i] / has;        // renormalised among the models with this fin
+      const double wlen = a;
+      if (a > 0.0) ++contributors;
+      for (int j = 0; j < kCanonFinPoints; ++j) f.outline[j] += wlen * g.outline[j];
+      f.baseHalf += wlen * g.baseHalf;
+      f.attach += wlen * g.attach;
+      f.baseDir += a * g.baseDir;
+      f.depth += wlen * g.depth;
+      f.settings.along += wlen * g.settings.along;
+      f.settings.up += wlen * g.settings.up;
+      f.settings.openingDegrees += a * g.settings.openingDegrees;
+      f.settings.tiltDegrees += a * g.settings.tiltDegrees;
+      imgs.push_back(&g.texture);
+      iw.push_back(a);
+    }
+    const double len = glm::length(f.baseDir);
+    // Exactly one contributor keeps its (unit) direction bit for bit; otherwise re-normalise.
+    if (len > 0.0 && contributors > 1) f.baseDir /= len;
+    if (!(len > 0.0)) f.baseDir = {1.0, 0.0};
+    f.texture = blendImages(imgs, iw);
+  }
+  return out;
+}
+
+// ---- body-only fitting path -------------------------------------------------------------------------------------
+
+BodyBlendBasis makeBodyBlendBasis(const std::vector<const CanonicalModel*>& models) {
+  if (models.empty()) throw Error(ExitCode::Usage, "blend basis: no models");
+  BodyBlendBasis b;
+  b.models = static_cast<int>(models.size());
+  b.data.assign(static_cast<std::size_t>(b.models) * BodyBlendBasis::stride, 0.0);
+  ClosedBSpline sp;
+  for (int i = 0; i < b.models; ++i) {
+    const CanonicalModel& m = *models[i];
+    double* d = b.data.data() + static_cast<std::size_t>(i) * BodyBlendBasis::stride;
+    for (int k = 0; k < kCanonSections; ++k) {
+      sp.control.assign(m.sections[k].shape.begin(), m.sections[k].shape.end());
+      for (int j = 0; j < kCanonSectionSamples; ++j)
+        d[k * kCanonSectionSamples + j] =
+            m.sections[k].offset + sp.eval(static_cast<double>(j) / kCanonSectionSamples).x;
+    }
+    glm::dvec2 tail, snout;
+    outlineTips(m.outline, tail, snout);
+    d[BodyBlendBasis::kRingValues + 0] = tail.x;
+    d[BodyBlendBasis::kRingValues + 1] = tail.y;
+    d[BodyBlendBasis::kRingValues + 2] = snout.x;
+    d[BodyBlendBasis::kRingValues + 3] = snout.y;
+  }
+  return b;
+}
+
+void blendBodyOutline(const BodyBlendBasis& basis, std::span<const double> w, bool normalise,
+                      std::vector<glm::dvec2>& out) {
+  if (static_cast<int>(w.size()) != basis.models)
+    throw Error(ExitCode::Usage, "blend outline: " + std::to_string(w.size()) + " weights for " +
+                                     std::to_string(basis.models) + " models");
+  double sum = 0.0;
+  for (const double x : w) sum += x;
+  if (normalise && (sum == 0.0 || !std::isfinite(sum))) {
+    out.clear();
+    return;
+  }
+  constexpr int S = BodyBlendBasis::stride;
+  double acc[S];
+  std::fill(acc, acc + S, 0.0);
+  for (int i = 0; i < basis.models; ++i) {
+    const double wi = normalise ? w[i] / sum : w[i];
+    if (wi == 0.0) continue;
+    const double* d = basis.data.data() + static_cast<std::size_t>(i) * S;
+    for (int k = 0; k < S; ++k) acc[k] += wi * d[k];
+  }
+  const double xs = normalise ? 1.0 : sum;
+  constexpr int K = kCanonSections, R = kCanonSectionSamples;
+  out.resize(2 * K + 2);
+  out[0] = {acc[BodyBlendBasis::kRingValues], acc[BodyBlendBasis::kRingValues + 1]};
+  out[K + 1] = {acc[BodyBlendBasis::kRingValues + 2], acc[BodyBlendBasis::kRingValues + 3]};
+  for (int k = 0; k < K; ++k) {
+    double lo = acc[k * R], hi = lo;
+    for (int j = 1; j < R; ++j) {
+      lo = std::min(lo, acc[k * R + j]);
+      hi = std::max(hi, acc[k * R + j]);
+    }
+    const double x = xs * (k + 0.5) / K;
+    out[1 + k] = {x, lo};
+    out[2 * K + 1 - k] = {x, hi};
+  }
+}
+
+void outlineTriangles(const std::vector<glm::dvec2>& o, std::vector<glm::dvec2>& out) {
+  out.clear();
+  if (o.size() < 6 || o.size() % 2) return;
+  const int K = static_cast<int>(o.size() / 2) - 1;
+  auto lower = [&](int k) { return o[1 + k]; };
+  auto upper = [&](int k) { return o[2 * K + 1 - k]; };
+  out.reserve(6 * K);
+  out.insert(out.end(), {o[0], lower(0), upper(0)});
+  for (int k = 0; k + 1 < K; ++k) {
+    out.insert(out.end(), {lower(k), lower(k + 1), upper(k + 1)});
+    out.insert(out.end(), {lower(k), upper(k + 1), upper(k)});
+  }
+  out.insert(out.end(), {lower(K - 1), o[K + 1], upper(K - 1)});
+}
+
+RasterBox maskBox(const Mask& mask) {
+  int x0 = mask.width, y0 = mask.height, x1 = -1, y1 = -1;
+  for (int y = 0; y < mask.height; ++y)
+    for (int x = 0; x < mask.width; ++x)
+      if (mask.at(x, y)) {
+        x0 = std::min(x0, x);
+        x1 = std::max(x1, x);
+        y0 = std::min(y0, y);
+        y1 = std::max(y1, y);
+      }
+  if (x1 < 0) dataError("the target mask is empty");
+  return {static_cast<double>(x0), static_cast<double>(y0), x1 + 1.0, y1 + 1.0};
+}
+
+void placeInBox(const std::vector<glm::dvec2>& c, const RasterBox& box, bool headRight,
+                std::vector<glm::dvec2>& out) {
+  out.clear();
+  if (c.empty()) return;
+  glm::dvec2 lo = c[0], hi = c[0];
+  for (const glm::dvec2 p : c) {
+    lo = glm::min(lo, p);
+    hi = glm::max(hi, p);
+  }
+  const glm::dvec2 ext = hi - lo;
+  if (!(ext.x > 0.0) || !(ext.y > 0.0) || !std::isfinite(ext.x) || !std::isfinite(ext.y)) return;
+  const double sx = (box.x1 - box.x0) / ext.x, sy = (box.y1 - box.y0) / ext.y;
+  out.resize(c.size());
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    const double fx = (c[i].x - lo.x) * sx;
+    out[i] = {headRight ? box.x0 + fx : box.x1 - fx, box.y0 + (hi.y - c[i].y) * sy};
+  }
+}
+
+namespace {
+
+// Pixel spans [i0, i1) of row y inside the polygon (even-odd, pixel centres), clipped to [0, width).
+template <typename F>
+void forEachSpan(const std::vector<glm::dvec2>& poly, int width, int height, F&& span) {
+  const std::size_t n = poly.size();
+  if (n < 3) return;
+  double ymin = poly[0].y, ymax = poly[0].y;
+  for (const glm::dvec2 p : poly) {
+    if (!std::isfinite(p.x) || !std::isfinite(p.y)) return;
+    ymin = std::min(ymin, p.y);
+    ymax = std::max(ymax, p.y);
+  }
+  const int r0 = std::max(0, static_cast<int>(std::floor(ymin - 0.5))),
+            r1 = std::min(height - 1, static_cast<int>(std::ceil(ymax)));
+  std::vector<double> xs;
+  xs.reserve(16);
+  for (int y = r0; y <= r1; ++y) {
+    const double yc = y + 0.5;
+    xs.clear();
+    for (std::size_t i = 0; i < n; ++i) {
+      const glm::dvec2 p = poly[i], q = poly[(i + 1) % n];
+      if ((p.y <= yc) != (q.y <= yc)) xs.push_back(p.x + (yc - p.y) * (q.x - p.x) / (q.y - p.y));
+    }
+    std::sort(xs.begin(), xs.end());
+    for (std::size_t i = 0; i + 1 < xs.size(); i += 2) {
+      // Pixel i is inside when xs[a] <= i + 0.5 < xs[b].
+      const double a = std::clamp(std::ceil(xs[i] - 0.5), 0.0, static_cast<double>(width));
+      const double b = std::clamp(std::ceil(xs[i + 1] - 0.5), 0.0, static_cast<double>(width));
+      if (b > a) span(y, static_cast<int>(a), static_cast<int>(b));
+    }
+  }
+}
+
+}  // namespace
+
+BoxFrame frameForBox(const std::vector<glm::dvec2>& c, const RasterBox& box, int width, int height, bool headRight) {
+  if (c.size() < 3 || width <= 0 || height <= 0) dataError("frameForBox: no outline or an empty mask size");
+  glm::dvec2 lo = c[0], hi = c[0];
+  for (const glm::dvec2 p : c) {
+    lo = glm::min(lo, p);
+    hi = glm::max(hi, p);
+  }
+  const glm::dvec2 ext = hi - lo;
+  if (!(ext.x > 0.0) || !(ext.y > 0.0) || !std::isfinite(ext.x) || !std::isfinite(ext.y) || !(box.x1 > box.x0) ||
+      !(box.y1 > box.y0))
+    dataError("frameForBox: degenerate outline or box");
+  const double sx = (box.x1 - box.x0) / ext.x, sy = (box.y1 - box.y0) / ext.y;
+  // placeInBox: raster = (x0 + (x - lo.x) sx, y0 + (hi.y - y) sy) (mirrored in x when facing left); photo = raster
+  // - 0.5; canonical (0, 0) is the tail.
+  BoxFrame f;
+  f.frame.photoWidth = width;
+  f.frame.photoHeight = height;
+  f.frame.length = sx;
+  f.frame.headRight = headRight;
+  f.frame.tiltDegrees = 0.0;
+  f.frame.tail = {headRight ? box.x0 - lo.x * sx - 0.5 : box.x1 + lo.x * sx - 0.5, box.y0 + hi.y * sy - 0.5};
+  f.heightScale = sy / sx;
+  return f;
+}
+
+Mask rasterizeTriangles(const std::vector<glm::dvec2>& tris, int width, int height) {
+  Mask m(std::max(0, width), std::max(0, height));
+  std::vector<glm::dvec2> t(3);
+  for (std::size_t i = 0; i + 2 < tris.size(); i += 3) {
+    t.assign(tris.begin() + static_cast<std::ptrdiff_t>(i), tris.begin() + static_cast<std::ptrdiff_t>(i) + 3);
+    forEachSpan(t, m.width, m.height, [&](int y, int a, int b) {
+      std::fill(m.data.begin() + static_cast<std::ptrdiff_t>(y) * m.width + a,
+                m.data.begin() + static_cast<std::ptrdiff_t>(y) * m.width + b, std::uint8_t{255});
+    });
+  }
+  return m;
+}
+
+Mask rasterizePolygon(const std::vector<glm::dvec2>& raster, int width, int height) {
+  Mask m(std::max(0, width), std::max(0, height));
+  forEachSpan(raster, m.width, m.height, [&](int y, int a, int b) {
+    std::fill(m.data.begin() + static_cast<std::ptrdiff_t>(y) * m.width + a,
+              m.data.begin() + static_cast<std::ptrdiff_t>(y) * m.width + b, std::uint8_t{255});
+  });
+  return m;
+}
+
+XorTarget makeXorTarget(const Mask& target) {
+  if (target.empty()) dataError("the target mask has no pixels");
+  XorTarget t;
+  t.width = target.width;
+  t.height = target.height;
+  t.box = maskBox(target);
+  t.prefix.assign(static_cast<std::size_t>(t.width + 1) * t.height, 0);
+  for (int y = 0; y < t.height; ++y) {
+    std::uint32_t* row = t.prefix.data() + static_cast<std::size_t>(y) * (t.width + 1);
+    for (int x = 0; x < t.width; ++x) row[x + 1] = row[x] + (target.at(x, y) ? 1u : 0u);
+    t.area += row[t.width];
+  }
+  if (t.area == static_cast<std::uint64_t>(t.width) * t.height)
+    dataError("the target mask is all foreground (no outline to fit)");
+  return t;
+}
+
+std::uint64_t cpuSilhouetteXor(const std::vector<glm::dvec2>& raster, const XorTarget& t) {
+  std::uint64_t inside = 0, both = 0;
+  forEachSpan(raster, t.width, t.height, [&](int y, int a, int b) {
+    const std::uint32_t* row = t.prefix.data() + static_cast<std::size_t>(y) * (t.width + 1);
+    inside += static_cast<std::uint64_t>(b - a);
+    both += row[b] - row[a];
+  });
+  return t.area + inside - 2 * both;
+}
+
+std::uint64_t xorCount(const Mask& a, const Mask& b) {
+  if (a.width != b.width || a.height != b.height || a.data.size() != b.data.size())
+    throw Error(ExitCode::Usage, "xorCount: masks of different sizes");
+  std::uint64_t n = 0;
+  for (std::size_t i = 0; i < a.data.size(); ++i) n += (a.data[i] != 0) != (b.data[i] != 0);
+  return n;
+}
+
+}  // namespace fish

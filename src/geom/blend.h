@@ -1,0 +1,207 @@
+#pragma once
+// Blendshapes of the paper (Tamiya & Dobashi): database models -> one canonical layout -> weighted average ->
+// a FishModel again (meshed by fish::bodyMesh / fish::finMeshes, written by io::saveModel like any other model).
+// Plus the cheap body-only path of the weight fitting: a side-view silhouette outline of the blended body.
+//
+// Canonical frame (2D, "body lengths"): x along the body axis from the tail end (x = 0) to the snout (x = 1),
+// y along the axis normal pointing up in the photo, both divided by the body length L = |snout - tail| (photo px).
+// A fish facing left is mirrored into this frame (x always runs tail -> snout), so left and right facing fish
+// blend. Section depth v (world z before depthScale, see fish_model.h) is also divided by L.
+#include <array>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <glm/vec2.hpp>
+
+#include "fish_model.h"
+#include "image.h"
+#include "part.h"
+
+namespace fish {
+
+// ---- Canonical layout -----------------------------------------------------------------------------------------
+inline constexpr int kCanonSections = 40;        // K_c sections at x = (k + 0.5) / K_c
+inline constexpr int kCanonSectionPoints = 8;    // M_c control points per section (orientation of BodySection)
+inline constexpr int kCanonSectionSamples = 32;  // S of the loft (ModelParams::sectionSamples) fromCanonical uses
+inline constexpr int kCanonOutlinePoints = 64;   // body outline: points ON the curve, by arc length
+inline constexpr int kCanonFinPoints = 32;       // fin outline: points ON the curve, by arc length
+inline constexpr int kCanonBodyTexW = 256, kCanonBodyTexH = 128;  // body texture, see CanonicalModel::bodyTexture
+inline constexpr int kCanonFinTex = 64;          // fin texture, kCanonFinTex x kCanonFinTex RGBA
+// The fin kinds in their fixed slot order (CanonicalModel::fins[i] is kind kCanonFinKinds[i]).
+inline constexpr std::array<Part, 6> kCanonFinKinds = {Part::Dorsal, Part::Adipose, Part::Caudal,
+                                                        Part::Anal,   Part::Pelvic,  Part::Pectoral};
+
+// Where the canonical model sits in a photo (what toCanonical takes away and fromCanonical puts back).
+struct CanonicalFrame {
+  int photoWidth = 0, photoHeight = 0;  // photo px, > 0
+  glm::dvec2 tail{0.0};                 // photo px: axis point of x = 0
+  double length = 0.0;                  // body length L, photo px, > 0
+  bool headRight = true;                // BodyAxis::headRight
+  double tiltDegrees = 0.0;             // BodyAxis::tiltDegrees (direction from headRight + tilt, see BodyAxis)
+  bool operator==(const CanonicalFrame&) const = default;
+};
+
+struct CanonicalSection {
+  double offset = 0.0;  // centre's offset along the axis normal (up), body lengths; centre = axis point + offset
+  double a = 0.0, b = 0.0;  // the build ellipse's radii (BodySection::a, b), body lengths
+  std::array<glm::dvec2, kCanonSectionPoints> shape{};  // section-local (u, v) control points, body lengths
+  bool operator==(const CanonicalSection&) const = default;
+};
+
+struct CanonicalFin {
+  bool present = false;  // false: the model has no fin of this kind; the fin is then CanonicalFin{}
+  bool paired = false;   // pectoral and pelvic: mirrored twin (FinModel::paired)
+  // Fin-local frame, body lengths: origin = base line midpoint, x = unit base direction, y = x turned a quarter
+  // turn counter-clockwise in the canonical frame; the base ends are ordered so the fin lies on the +y side.
+  // outline[0] is the outline point nearest the base start (-baseHalf, 0); the points run counter-clockwise (so
+  // first along the base to its end, then round the free edge), kCanonFinPoints of them, equal arc length apart.
+  std::array<glm::dvec2, kCanonFinPoints> outline{};
+  double baseHalf = 0.0;      // half the base line's length, body lengths
+  glm::dvec2 attach{0.0};     // base midpoint in the canonical frame (x along the axis, y offset up)
+  glm::dvec2 baseDir{1.0, 0.0};  // fin-local x in the canonical frame (unit; re-normalised after blending)
+  double depth = 0.0;         // FinModel::depth / L
+  // FinModel::settings with along/up in body lengths and tilt counter-clockwise in the canonical frame (the sign of
+  // a left-facing fish's tilt is flipped with the mirror); opening unchanged.
+  FinSettings settings;
+  // RGBA kCanonFinTex^2 over the fin-local bounding box of `outline` (row 0 = max y, column 0 = min x), texel
+  // centres sampled bilinearly from the fin texture.
+  Image texture;
+  bool operator==(const CanonicalFin&) const = default;
+};
+
+struct CanonicalModel {
+  CanonicalFrame frame;
+  double depthRatio = 0.5, depthScale = 1.0;  // ModelParams
+  std::array<CanonicalSection, kCanonSections> sections{};
+  // Body outline spline: kCanonOutlinePoints points on the curve, canonical frame, starting at the snout-most
+  // point, counter-clockwise in the canonical frame (i.e. over the back first), equal arc length apart.
+  std::array<glm::dvec2, kCanonOutlinePoints> outline{};
+  double fitMeanError = 0.0, fitMaxError = 0.0;  // of the body outline fit, body lengths
+  // RGBA kCanonBodyTexW x kCanonBodyTexH: texel (i, j) samples the body texture at x = (i + 0.5) / W and normalised
+  // height h = 1 - (j + 0.5) / H between the body's lower (h = 0) and upper (h = 1) silhouette points at that x
+  // (section extremes interpolated along x; towards the tips they shrink linearly to the tip points).
+  Image bodyTexture;  // empty when the model has no body texture
+  std::array<CanonicalFin, kCanonFinKinds.size()> fins{};
+  bool operator==(const CanonicalModel&) const = default;
+};
+
+// Resamples a built model (fish::checkModel must pass: DataErr otherwise) into the canonical layout: sections
+// interpolated linearly along x (centre offset, a, b, control points; a model built with K = K_c copies its sections
+// exactly; beyond a model's first/last section the size shrinks as sqrt(distance) to zero at the outline's tip; a
+// control point count other than M_c is refitted: sampled and least-squares fitted), the outline and fin outlines
+// resampled by arc length, fins into their kind's slot (a second fin of one kind: DataErr), textures resampled
+// bilinearly.
+CanonicalModel toCanonical(const FishModel& model);
+
+struct FromCanonicalOptions {
+  // Placement; default (photoWidth == 0): the canonical model's own frame.
+  CanonicalFrame frame{};
+  int sectionSamples = kCanonSectionSamples;  // ModelParams::sectionSamples of the result
+  // Stretch of the canonical y axis (heights: section offsets, u and a, outline and fin points), > 0: what
+  // frameForBox returns for a bounding-box fit that scales height and length independently. Depth (v, b) and fin
+  // depths keep the length scale.
+  double heightScale = 1.0;
+};
+// A FishModel that fish::checkModel accepts: params.sections = K_c, sectionPoints = M_c, outline/fin splines that
+// interpolate the canonical points (control points solved from the cyclic interpolation system), fin base lines and
+// depths from the canonical fins (attachFins is NOT re-run: the blended base lines are kept), photo-size textures
+// painted from the canonical textures (alpha = inside the outline). Throws fish::Error(DataErr) for a frame with a
+// non-positive size or length, or non-finite numbers.
+FishModel fromCanonical(const CanonicalModel& model, const FromCanonicalOptions& options = {});
+
+// Weighted average of every canonical quantity (textures per channel, rounded to nearest).
+//  - weights: one per model, finite and >= 0, sum > 0, else fish::Error(DataErr); models empty or a size mismatch:
+//    fish::Error(Usage).
+//  - normalise: divide by the sum (an affine blend). Without it the raw weighted sum: the same shape (canonical
+//    quantities are in body lengths, so they are always the affine blend), the whole fish scaled by the sum
+//    (frame.length *= sum, growing from the tail point).
+//  - Missing-fin rule: fin kind f is blended among the models that have it, their weights renormalised to sum 1
+//    among themselves; it is present in the result only when those models' share of the total weight,
+//    sum_{has f} w_i / sum_i w_i, is >= 1/2 (so a fin that half the blend has is kept).
+//  - paired: of the present models, the weighted majority (ties: paired).
+//  - frame: the frame of the model with the largest weight (the first such); depthRatio/depthScale blended
+//    (always normalised).
+// A weight of exactly 1 on one model and 0 on the others returns that model bit for bit (0 * x + 1 * y == y).
+CanonicalModel blend(const std::vector<const CanonicalModel*>& models, const std::vector<double>& weights,
+                     bool normalise = true);
+
+// ---- Body-only fitting path -----------------------------------------------------------------------------------
+// Side-view silhouette of the lofted body: for each section, the highest and lowest of its kCanonSectionSamples
+// ring samples (offset + u, canonical frame) — the loft joins ring sample j to j of the next ring, so these polygon
+// vertices are the silhouette of fromCanonical + bodyMesh — plus the tail and snout tip points (the loft's apexes).
+struct BodyBlendBasis {
+  int models = 0;
+  // Per model `stride` doubles: [0, K_c*S) ring sample heights y = offset + u (section k, sample j at k*S + j),
+  // then tail tip (x, y), snout tip (x, y). Ring samples are linear in the control points, so blending these equals
+  // sampling the blended sections.
+  static constexpr int kRingValues = kCanonSections * kCanonSectionSamples;
+  static constexpr int stride = kRingValues + 4;
+  std::vector<double> data;  // models * stride
+};
+BodyBlendBasis makeBodyBlendBasis(const std::vector<const CanonicalModel*>& models);
+
+// Blended body outline in the canonical frame: tail tip, the lower points of sections 0..K_c-1 (x = (k + 0.5)/K_c),
+// the snout tip, the upper points of sections K_c-1..0. Closed (last != first), 2 K_c + 2 points, counter-clockwise
+// in the canonical frame (y up). out is resized (no allocation after the first call).
+// w: one per model, any finite values (negative allowed: the paper's unconstrained descent), normalised here by their
+// sum when `normalise` (a sum of 0 then gives an empty outline), else used as is (the outline scaled by sum w about
+// the tail point, as blend(normalise = false) scales the fish). Size mismatch: fish::Error(Usage).
+void blendBodyOutline(const BodyBlendBasis& basis, std::span<const double> w, bool normalise,
+                      std::vector<glm::dvec2>& out);
+
+// Triangles covering the outline polygon of blendBodyOutline (a strip of 2 (K_c - 1) quads between the lower and
+// upper points + one triangle per tip; 2 K_c triangles), as a flat list of 3 * 2 K_c points, counter-clockwise where
+// the outline is simple. Same frame as the input. For a GPU rasteriser; the union of the triangles is the polygon.
+void outlineTriangles(const std::vector<glm::dvec2>& outline, std::vector<glm::dvec2>& out);
+
+// Raster frame of masks: x right, y down, the W x H image covers [0, W] x [0, H], pixel (i, j) has its centre at
+// (i + 0.5, j + 0.5). (Photo px + 0.5.) A pixel is inside a polygon when its centre is (even-odd rule; a centre
+// exactly on a left edge is inside, on a right edge outside: the top-left rule of GPUs for vertical spans).
+struct RasterBox {
+  double x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // raster frame, x0 < x1, y0 < y1
+  bool operator==(const RasterBox&) const = default;
+};
+// Bounding box of a mask's inside pixels (pixel squares): [minx, maxx + 1] x [miny, maxy + 1]. Empty mask: DataErr.
+RasterBox maskBox(const Mask& mask);
+// Maps a canonical-frame polygon onto `box` (raster frame): its bounding box onto the box, x (tail -> snout) to the
+// right when headRight else to the left, y up -> raster y down. The paper's "model mapped onto the target's
+// bounding box". A polygon with a zero-width or zero-height box maps to an empty polygon.
+void placeInBox(const std::vector<glm::dvec2>& canonical, const RasterBox& box, bool headRight,
+                std::vector<glm::dvec2>& out);
+
+// Where fromCanonical must put a model so that its side-view body silhouette lands where placeInBox puts its
+// canonical `outline` (from blendBodyOutline) in a width x height mask: frame (axis horizontal, tilt 0, length =
+// the x scale) and heightScale (y scale / x scale). For `fishmodel fit -o OUT.glb`: the saved model renders onto the
+// target. DataErr for a degenerate outline or size.
+struct BoxFrame {
+  CanonicalFrame frame;
+  double heightScale = 1.0;
+};
+BoxFrame frameForBox(const std::vector<glm::dvec2>& outline, const RasterBox& box, int width, int height,
+                     bool headRight);
+
+// CPU rasteriser (the oracle the GPU count is compared with): pixel-centre sampling, even-odd rule (above).
+Mask rasterizePolygon(const std::vector<glm::dvec2>& raster, int width, int height);
+// Union of triangles (flat list, 3 points each, raster frame), each by the same pixel-centre rule: the oracle for a
+// GPU rendering of outlineTriangles or of a projected mesh.
+Mask rasterizeTriangles(const std::vector<glm::dvec2>& triangles, int width, int height);
+
+// A target mask prepared for fast XOR counts: per-row prefix sums, so a polygon's XOR count costs
+// O(rows * edges) without rasterising. Empty mask (no inside pixel), all foreground, or zero size:
+// fish::Error(DataErr).
+struct XorTarget {
+  int width = 0, height = 0;
+  std::uint64_t area = 0;
+  RasterBox box;                       // maskBox of the target
+  std::vector<std::uint32_t> prefix;   // (width + 1) per row: inside pixels of the row left of column i
+};
+XorTarget makeXorTarget(const Mask& target);
+// Pixels where the polygon's rasterisation (rasterizePolygon) and the target differ: sum (R - I)^2 for binary
+// images. Equal to xorCount(rasterizePolygon(raster, w, h), target).
+std::uint64_t cpuSilhouetteXor(const std::vector<glm::dvec2>& raster, const XorTarget& target);
+// Pixels where two same-size masks differ (size mismatch: Usage).
+std::uint64_t xorCount(const Mask& a, const Mask& b);
+
+}  // namespace fish

@@ -1,0 +1,222 @@
+// Morph-target export of a blend (see morph_export.h). tinygltf stays inside this file.
+#include "morph_export.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <sstream>
+
+#include <glm/common.hpp>
+#include <glm/geometric.hpp>
+#include <tiny_gltf.h>
+
+#include "geom/error.h"
+#include "geom/model_builder.h"
+#include "io/atomic_file.h"
+#include "seg/image_io.h"
+
+namespace fish::io {
+
+namespace {
+
+using Bytes = std::vector<std::uint8_t>;
+
+static_assert(sizeof(glm::vec3) == 12 && sizeof(glm::vec2) == 8, "mesh arrays are written as packed floats");
+
+struct Builder {
+  tinygltf::Model g;
+  Builder() { g.buffers.emplace_back(); }
+
+  int view(const void* data, std::size_t bytes, int target) {
+    Bytes& bin = g.buffers[0].data;
+    while (bin.size() % 4) bin.push_back(0);
+    tinygltf::BufferView v;
+    v.buffer = 0;
+    v.byteOffset = bin.size();
+    v.byteLength = bytes;
+    v.target = target;
+    const auto* p = static_cast<const std::uint8_t*>(data);
+    bin.insert(bin.end(), p, p + bytes);
+    g.bufferViews.push_back(std::move(v));
+    return static_cast<int>(g.bufferViews.size() - 1);
+  }
+  int accessor(int v, int componentType, int type, std::size_t count, std::vector<double> mn = {},
+               std::vector<double> mx = {}) {
+    tinygltf::Accessor a;
+    a.bufferView = v;
+    a.componentType = componentType;
+    a.type = type;
+    a.count = count;
+    a.minValues = std::move(mn);
+    a.maxValues = std::move(mx);
+    g.accessors.push_back(std::move(a));
+    return static_cast<int>(g.accessors.size() - 1);
+  }
+  int vec3(const std::vector<glm::vec3>& p, bool minMax) {
+    std::vector<double> lo, hi;
+    if (minMax) {
+      lo.assign(3, std::numeric_limits<double>::infinity());
+      hi.assign(3, -std::numeric_limits<double>::infinity());
+      for (const glm::vec3& q : p)
+        for (int c = 0; c < 3; ++c) {
+          lo[c] = std::min(lo[c], static_cast<double>(q[c]));
+          hi[c] = std::max(hi[c], static_cast<double>(q[c]));
+        }
+    }
+    return accessor(view(p.data(), p.size() * sizeof(glm::vec3), TINYGLTF_TARGET_ARRAY_BUFFER),
+                    TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, p.size(), lo, hi);
+  }
+};
+
+}  // namespace
+
+std::vector<std::uint8_t> encodeMorphTargetsGlb(const std::vector<const CanonicalModel*>& models,
+                                                const std::vector<std::string>& names,
+                                                const std::vector<double>& weights) {
+  if (models.empty()) throw Error(ExitCode::Usage, "morph export: no models");
+  if (names.size() != models.size() || weights.size() != models.size())
+    throw Error(ExitCode::Usage, "morph export: " + std::to_string(models.size()) + " models, " +
+                                     std::to_string(names.size()) + " names, " + std::to_string(weights.size()) +
+                                     " weights (one each per model)");
+  const CanonicalModel blended = blend(models, weights, true);  // validates the weights (DataErr)
+  double sum = 0.0;
+  for (const double w : weights) sum += w;
+
+  const FishModel baseModel = fromCanonical(blended);
+  const MeshData base = bodyMesh(baseModel);
+  FromCanonicalOptions opt;
+  opt.frame = blended.frame;
+  std::vector<std::vector<glm::vec3>> deltas;
+  for (const CanonicalModel* m : models) {
+    const MeshData t = bodyMesh(fromCanonical(*m, opt));
+    if (t.positions.size() != base.positions.size())
+      throw Error(ExitCode::Software, "morph export: a target's vertex count differs from the base's");
+    std::vector<glm::vec3> d(t.positions.size());
+    for (std::size_t i = 0; i < d.size(); ++i) d[i] = t.positions[i] - base.positions[i];
+    deltas.push_back(std::move(d));
+  }
+
+  Builder b;
+  // Texture: the blend's photo-size body texture cropped to what the UVs reach (+1 px), UVs remapped to the crop.
+  int material = -1;
+  std::vector<glm::vec2> uvs = base.uvs;
+  {
+    tinygltf::Material mat;
+    mat.name = "body";
+    mat.pbrMetallicRoughness.metallicFactor = 0.0;
+    mat.pbrMetallicRoughness.roughnessFactor = 0.7;
+    const Image& tex = baseModel.bodyTexture;
+    if (!tex.empty() && !uvs.empty()) {
+      const int W = tex.width, H = tex.height;
+      double u0 = 1e300, v0 = 1e300, u1 = -1e300, v1 = -1e300;
+      for (const glm::vec2 uv : uvs) {
+        u0 = std::min(u0, static_cast<double>(uv.x) * W);
+        u1 = std::max(u1, static_cast<double>(uv.x) * W);
+        v0 = std::min(v0, static_cast<double>(uv.y) * H);
+        v1 = std::max(v1, static_cast<double>(uv.y) * H);
+      }
+      const int x0 = std::clamp(static_cast<int>(std::floor(u0)) - 1, 0, W - 1);
+      const int y0 = std::clamp(static_cast<int>(std::floor(v0)) - 1, 0, H - 1);
+      const int x1 = std::clamp(static_cast<int>(std::ceil(u1)) + 1, x0 + 1, W);
+      const int y1 = std::clamp(static_cast<int>(std::ceil(v1)) + 1, y0 + 1, H);
+      Image crop(x1 - x0, y1 - y0, 4);
+      for (int y = y0; y < y1; ++y)
+        std::memcpy(crop.at(0, y - y0), tex.at(x0, y), static_cast<std::size_t>(x1 - x0) * 4);
+      for (glm::vec2& uv : uvs)
+        uv = glm::vec2(static_cast<float>((static_cast<double>(uv.x) * W - x0) / (x1 - x0)),
+                       static_cast<float>((static_cast<double>(uv.y) * H - y0) / (y1 - y0)));
+      const Bytes png = seg::encodePng(crop);
+      tinygltf::Image img;
+      img.name = "body";
+      img.mimeType = "image/png";
+      img.bufferView = b.view(png.data(), png.size(), 0);
+      b.g.images.push_back(std::move(img));
+      tinygltf::Sampler s;
+      s.magFilter = TINYGLTF_TEXTURE_FILTER_LINEAR;
+      s.minFilter = TINYGLTF_TEXTURE_FILTER_LINEAR_MIPMAP_LINEAR;
+      s.wrapS = s.wrapT = TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE;
+      b.g.samplers.push_back(s);
+      tinygltf::Texture t;
+      t.source = 0;
+      t.sampler = 0;
+      b.g.textures.push_back(t);
+      mat.pbrMetallicRoughness.baseColorTexture.index = 0;
+    }
+    b.g.materials.push_back(std::move(mat));
+    material = 0;
+  }
+
+  tinygltf::Primitive prim;
+  prim.mode = TINYGLTF_MODE_TRIANGLES;
+  prim.material = material;
+  prim.attributes["POSITION"] = b.vec3(base.positions, true);
+  std::vector<glm::vec3> normals(base.normals.size());
+  for (std::size_t i = 0; i < normals.size(); ++i) {
+    const float len = glm::length(base.normals[i]);
+    normals[i] = len > 0.0f ? base.normals[i] / len : glm::vec3(0.0f, 0.0f, 1.0f);
+  }
+  prim.attributes["NORMAL"] = b.vec3(normals, false);
+  prim.attributes["TEXCOORD_0"] =
+      b.accessor(b.view(uvs.data(), uvs.size() * sizeof(glm::vec2), TINYGLTF_TARGET_ARRAY_BUFFER),
+                 TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC2, uvs.size());
+  prim.indices = b.accessor(b.view(base.indices.data(), base.indices.size() * sizeof(std::uint32_t),
+                                   TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER),
+                            TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR, base.indices.size());
+  for (const std::vector<glm::vec3>& d : deltas) prim.targets.push_back({{"POSITION", b.vec3(d, true)}});
+
+  tinygltf::Mesh mesh;
+  mesh.name = "body";
+  mesh.primitives.push_back(std::move(prim));
+  for (const double w : weights) mesh.weights.push_back(w / sum);
+  tinygltf::Value::Array nameValues;
+  for (const std::string& n : names) nameValues.emplace_back(n);
+  tinygltf::Value::Object extras;
+  extras.emplace("targetNames", tinygltf::Value(std::move(nameValues)));
+  mesh.extras = tinygltf::Value(std::move(extras));
+  b.g.meshes.push_back(std::move(mesh));
+
+  tinygltf::Node body;
+  body.name = "body";
+  body.mesh = 0;
+  b.g.nodes.push_back(std::move(body));
+  // Root: 1 unit across the base mesh's largest extent, centred (as in model files).
+  glm::dvec3 lo(1e300), hi(-1e300);
+  for (const glm::vec3& p : base.positions) {
+    lo = glm::min(lo, glm::dvec3(p));
+    hi = glm::max(hi, glm::dvec3(p));
+  }
+  tinygltf::Node root;
+  root.name = "fish";
+  root.children = {0};
+  const glm::dvec3 ext = hi - lo;
+  const double size = std::max({ext.x, ext.y, ext.z});
+  const double s = size > 0 ? 1.0 / size : 1.0;
+  const glm::dvec3 c = 0.5 * (lo + hi);
+  root.scale = {s, s, s};
+  root.translation = {-s * c.x, -s * c.y, -s * c.z};
+  b.g.nodes.push_back(std::move(root));
+  tinygltf::Scene scene;
+  scene.name = "fish";
+  scene.nodes = {1};
+  b.g.scenes.push_back(std::move(scene));
+  b.g.defaultScene = 0;
+  while (b.g.buffers[0].data.size() % 4) b.g.buffers[0].data.push_back(0);
+  b.g.asset.version = "2.0";
+  b.g.asset.generator = "fishmodel (morph targets)";
+
+  tinygltf::TinyGLTF writer;
+  std::ostringstream out(std::ios::binary);
+  if (!writer.WriteGltfSceneToStream(&b.g, out, /*prettyPrint=*/false, /*writeBinary=*/true) || !out)
+    throw Error(ExitCode::Software, "morph export: tinygltf could not serialize the file");
+  const std::string str = out.str();
+  return Bytes(str.begin(), str.end());
+}
+
+void exportMorphTargets(const std::vector<const CanonicalModel*>& models, const std::vector<std::string>& names,
+                        const std::vector<double>& weights, const std::filesystem::path& path) {
+  const Bytes bytes = encodeMorphTargetsGlb(models, names, weights);
+  writeFileAtomic(path, std::span<const std::uint8_t>(bytes));
+}
+
+}  // namespace fish::io

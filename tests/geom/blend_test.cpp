@@ -1,0 +1,380 @@
+// Canonical layout, blends, the missing-fin rule, the body silhouette path and the CPU rasteriser oracle.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <random>
+
+#include <glm/geometric.hpp>
+
+#include "blend_test_util.h"
+#include "geom/blend.h"
+#include "geom/error.h"
+#include "geom/mesh.h"
+#include "geom/model_builder.h"
+
+namespace fish {
+namespace {
+
+using test::SynthFish;
+using test::synthModel;
+
+ExitCode codeOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.code();
+  }
+  return ExitCode::Ok;
+}
+
+const CanonicalModel& fishA() {
+  static const CanonicalModel c = toCanonical(synthModel({}));
+  return c;
+}
+const CanonicalModel& fishB() {  // boxy, egg-shaped, with a pectoral fin, no dorsal
+  static const CanonicalModel c = toCanonical(synthModel(
+      SynthFish{.exponent = 3.0, .egg = 0.4, .belly = 1.3, .dorsal = false, .pectoral = true, .red = 40}));
+  return c;
+}
+
+TEST(CanonicalTest, LayoutAndFrame) {
+  const FishModel m = synthModel({});
+  const CanonicalModel& c = fishA();
+  EXPECT_EQ(c.frame.photoWidth, 240);
+  EXPECT_NEAR(c.frame.length, m.axis.length(), 1e-12);
+  EXPECT_TRUE(c.frame.headRight);
+  // Outline in [0, 1] along x, starts at the snout.
+  glm::dvec2 tail, snout;
+  double minx = 1e9, maxx = -1e9;
+  for (const glm::dvec2 p : c.outline) {
+    minx = std::min(minx, p.x);
+    maxx = std::max(maxx, p.x);
+  }
+  (void)tail;
+  (void)snout;
+  EXPECT_NEAR(minx, 0.0, 0.01);
+  EXPECT_NEAR(maxx, 1.0, 0.01);
+  EXPECT_NEAR(c.outline[0].x, maxx, 1e-12);
+  // An ellipse of half-height 24 and half-length ~80: the middle section has a ~ 24 / 160.
+  EXPECT_NEAR(c.sections[kCanonSections / 2].a, 24.0 / c.frame.length, 0.01);
+  EXPECT_NEAR(c.sections[kCanonSections / 2].offset, 0.0, 0.01);
+  // Fins: dorsal and caudal present, in their slots; the dorsal's base direction runs towards the snout.
+  EXPECT_TRUE(c.fins[0].present);   // dorsal
+  EXPECT_FALSE(c.fins[1].present);  // adipose
+  EXPECT_TRUE(c.fins[2].present);   // caudal
+  EXPECT_GT(c.fins[0].baseDir.x, 0.9);
+  EXPECT_GT(c.fins[0].attach.y, 0.0);
+  EXPECT_EQ(c.bodyTexture.width, kCanonBodyTexW);
+  EXPECT_EQ(c.fins[0].texture.width, kCanonFinTex);
+  // The body texture carries the photo's colour (red channel 200) and is opaque in the middle.
+  const std::uint8_t* mid = c.bodyTexture.at(kCanonBodyTexW / 2, kCanonBodyTexH / 2);
+  EXPECT_EQ(mid[0], 200);
+  EXPECT_EQ(mid[3], 255);
+}
+
+TEST(CanonicalTest, LeftFacingFishMatchesRightFacing) {
+  const CanonicalModel r = toCanonical(synthModel(SynthFish{.egg = 0.4}));
+  const CanonicalModel l = toCanonical(synthModel(SynthFish{.egg = 0.4, .headRight = false}));
+  EXPECT_FALSE(l.frame.headRight);
+  for (int k = 0; k < kCanonSections; ++k) {
+    EXPECT_NEAR(l.sections[k].a, r.sections[k].a, 0.004) << k;
+    EXPECT_NEAR(l.sections[k].offset, r.sections[k].offset, 0.004) << k;
+  }
+  EXPECT_NEAR(glm::length(l.fins[0].attach - r.fins[0].attach), 0.0, 0.01);
+}
+
+TEST(CanonicalTest, FromCanonicalRebuildsTheModel) {
+  const FishModel m = synthModel({});
+  const FishModel back = fromCanonical(toCanonical(m));
+  EXPECT_NO_THROW(checkModel(back));
+  const MeshData a = bodyMesh(m), b = bodyMesh(back);
+  EXPECT_TRUE(isClosedTwoManifold(b));
+  EXPECT_TRUE(isOutwardOriented(b));
+  EXPECT_NEAR(meshVolume(b) / meshVolume(a), 1.0, 0.01);
+  ASSERT_EQ(back.fins.size(), m.fins.size());
+  const std::vector<FinMesh> fa = finMeshes(m), fb = finMeshes(back);
+  ASSERT_EQ(fa.size(), fb.size());
+  for (std::size_t i = 0; i < fa.size(); ++i) {
+    // Same fin area within 3 % (the outline is resampled by arc length and interpolated).
+    EXPECT_NEAR(meshArea(fb[i].mesh) / meshArea(fa[i].mesh), 1.0, 0.03) << i;
+  }
+  // Textures painted back: the body centre keeps its colour.
+  const std::uint8_t* p = back.bodyTexture.at(120, 60);
+  EXPECT_EQ(p[0], 200);
+  EXPECT_EQ(p[3], 255);
+}
+
+TEST(CanonicalTest, OtherSectionLayoutsAreResampled) {
+  // K = 23 sections of M = 6 control points: interpolated along the axis and refitted to K_c x M_c.
+  ModelParams params;
+  params.sections = 23;
+  params.sectionPoints = 6;
+  params.headRight = true;
+  const FishModel m = buildModel(test::synthProject(SynthFish{.egg = 0.5}), params);
+  const CanonicalModel c = toCanonical(m);
+  const CanonicalModel ref = toCanonical(synthModel(SynthFish{.egg = 0.5}));
+  for (int k = 0; k < kCanonSections; ++k) {
+    EXPECT_NEAR(c.sections[k].a, ref.sections[k].a, 0.006) << k;
+    EXPECT_NEAR(c.sections[k].offset, ref.sections[k].offset, 0.004) << k;
+  }
+  const BodyBlendBasis basis = makeBodyBlendBasis({&c, &ref});
+  std::vector<glm::dvec2> o1, o2;
+  blendBodyOutline(basis, std::vector<double>{1.0, 0.0}, true, o1);
+  blendBodyOutline(basis, std::vector<double>{0.0, 1.0}, true, o2);
+  for (std::size_t i = 0; i < o1.size(); ++i) EXPECT_NEAR(o1[i].y, o2[i].y, 0.01) << i;
+  EXPECT_NO_THROW(checkModel(fromCanonical(c)));
+}
+
+TEST(CanonicalTest, FromCanonicalInAnotherFrame) {
+  const CanonicalModel& c = fishA();
+  FromCanonicalOptions opt;
+  opt.frame = CanonicalFrame{400, 300, {350.0, 150.0}, 300.0, false, 10.0};
+  opt.sectionSamples = 16;
+  const FishModel m = fromCanonical(c, opt);
+  EXPECT_EQ(m.photoWidth, 400);
+  EXPECT_NEAR(m.axis.length(), 300.0, 1e-9);
+  EXPECT_FALSE(m.axis.headRight);
+  EXPECT_LT(m.axis.snout.x, m.axis.tail.x);
+  EXPECT_EQ(m.params.sectionSamples, 16);
+  EXPECT_EQ(m.bodyTexture.width, 400);
+  const MeshData mesh = bodyMesh(m);
+  EXPECT_TRUE(isOutwardOriented(mesh));
+  // Scaled by 300 / L: the volume by its cube.
+  const double s = 300.0 / c.frame.length;
+  FromCanonicalOptions own;
+  own.sectionSamples = 16;
+  EXPECT_NEAR(meshVolume(mesh) / meshVolume(bodyMesh(fromCanonical(c, own))), s * s * s, 0.01 * s * s * s);
+  // And back: the same canonical model (up to resampling).
+  const CanonicalModel back = toCanonical(m);
+  EXPECT_EQ(back.frame.headRight, false);
+  for (int k = 0; k < kCanonSections; ++k) EXPECT_NEAR(back.sections[k].a, c.sections[k].a, 1e-9) << k;
+}
+
+TEST(BlendTest, WeightOneReturnsThatModelExactly) {
+  const CanonicalModel& a = fishA();
+  const CanonicalModel& b = fishB();
+  EXPECT_EQ(blend({&a}, {1.0}), a);
+  EXPECT_EQ(blend({&a, &b}, {1.0, 0.0}), a);
+  EXPECT_EQ(blend({&a, &b}, {0.0, 1.0}), b);
+  EXPECT_EQ(blend({&a, &b}, {0.0, 1.0}, false), b);
+  // ... and meshes identically.
+  const FishModel ma = fromCanonical(a), mb = fromCanonical(blend({&b, &a}, {0.0, 1.0}));
+  EXPECT_EQ(bodyMesh(ma), bodyMesh(mb));
+  EXPECT_EQ(finMeshes(ma).size(), finMeshes(mb).size());
+  const std::vector<FinMesh> fa = finMeshes(ma), fb = finMeshes(mb);
+  for (std::size_t i = 0; i < fa.size(); ++i) EXPECT_EQ(fa[i].mesh, fb[i].mesh);
+  EXPECT_EQ(ma.bodyTexture, mb.bodyTexture);
+}
+
+TEST(BlendTest, HalfwayBlendAveragesSections) {
+  const CanonicalModel& a = fishA();
+  const CanonicalModel& b = fishB();
+  const CanonicalModel h = blend({&a, &b}, {1.0, 1.0});
+  for (int k = 0; k < kCanonSections; ++k)
+    EXPECT_NEAR(h.sections[k].a, 0.5 * (a.sections[k].a + b.sections[k].a), 1e-15);
+  // Not normalised: the same shape, the fish scaled by the weight sum (its frame's length).
+  const CanonicalModel d = blend({&a, &b}, {1.0, 1.0}, false);
+  EXPECT_EQ(d.sections, h.sections);
+  EXPECT_EQ(d.bodyTexture, h.bodyTexture);
+  EXPECT_EQ(d.frame.length, 2.0 * h.frame.length);
+  EXPECT_NEAR(meshVolume(bodyMesh(fromCanonical(d))) / meshVolume(bodyMesh(fromCanonical(h))), 8.0, 1e-6);
+  const std::uint8_t* px = h.bodyTexture.at(kCanonBodyTexW / 2, kCanonBodyTexH / 2);
+  EXPECT_NEAR(px[0], 120, 1);  // (200 + 40) / 2
+  EXPECT_NO_THROW(checkModel(fromCanonical(h)));
+}
+
+TEST(BlendTest, MissingFinRule) {
+  const CanonicalModel& a = fishA();  // dorsal, caudal
+  const CanonicalModel& b = fishB();  // caudal, pectoral
+  constexpr int dorsal = 0, caudal = 2, pectoral = 5;
+  // Only a has a dorsal: kept while a's share is >= 1/2, and then it is a's fin exactly (renormalised among the
+  // models that have it).
+  {
+    const CanonicalModel m = blend({&a, &b}, {0.6, 0.4});
+    EXPECT_TRUE(m.fins[dorsal].present);
+    EXPECT_EQ(m.fins[dorsal], a.fins[dorsal]);
+    EXPECT_FALSE(m.fins[pectoral].present);
+    EXPECT_TRUE(m.fins[caudal].present);
+  }
+  {
+    const CanonicalModel m = blend({&a, &b}, {0.5, 0.5});  // exactly one half: kept
+    EXPECT_TRUE(m.fins[dorsal].present);
+    EXPECT_TRUE(m.fins[pectoral].present);
+    EXPECT_EQ(m.fins[pectoral], b.fins[pectoral]);
+    EXPECT_TRUE(m.fins[pectoral].paired);
+  }
+  {
+    const CanonicalModel m = blend({&a, &b}, {0.49, 0.51});
+    EXPECT_FALSE(m.fins[dorsal].present);
+    EXPECT_EQ(m.fins[dorsal], CanonicalFin{});
+    EXPECT_TRUE(m.fins[pectoral].present);
+  }
+  // The rule uses shares, so unnormalised weights give the same presence.
+  EXPECT_FALSE(blend({&a, &b}, {4.9, 5.1}, false).fins[dorsal].present);
+  // A model built from the blend has exactly the present fins.
+  const FishModel m = fromCanonical(blend({&a, &b}, {0.49, 0.51}));
+  ASSERT_EQ(m.fins.size(), 2u);
+  EXPECT_EQ(m.fins[0].kind, Part::Caudal);
+  EXPECT_EQ(m.fins[1].kind, Part::Pectoral);
+  EXPECT_EQ(finMeshes(m).size(), 3u);  // the pectoral's twin
+}
+
+TEST(BlendTest, BadWeights) {
+  const CanonicalModel& a = fishA();
+  const CanonicalModel& b = fishB();
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(codeOf([&] { blend({&a, &b}, {nan, 1.0}); }), ExitCode::DataErr);
+  EXPECT_EQ(codeOf([&] { blend({&a, &b}, {inf, 1.0}); }), ExitCode::DataErr);
+  EXPECT_EQ(codeOf([&] { blend({&a, &b}, {-0.1, 1.0}); }), ExitCode::DataErr);
+  EXPECT_EQ(codeOf([&] { blend({&a, &b}, {0.0, 0.0}); }), ExitCode::DataErr);
+  EXPECT_EQ(codeOf([&] { blend({&a, &b}, {1.0}); }), ExitCode::Usage);
+  EXPECT_EQ(codeOf([&] { blend({}, {}); }), ExitCode::Usage);
+  CanonicalFrame bad = a.frame;
+  bad.length = 0.0;
+  EXPECT_EQ(codeOf([&] { fromCanonical(a, {bad}); }), ExitCode::DataErr);
+}
+
+TEST(BodyOutlineTest, BasisMatchesFullBlendAndMesh) {
+  const CanonicalModel& a = fishA();
+  const CanonicalModel& b = fishB();
+  const BodyBlendBasis basis = makeBodyBlendBasis({&a, &b});
+  const std::vector<double> w = {0.3, 0.7};
+  std::vector<glm::dvec2> o;
+  blendBodyOutline(basis, w, true, o);
+  ASSERT_EQ(o.size(), 2u * kCanonSections + 2);
+  EXPECT_GT(polygonArea(o), 0.0);  // counter-clockwise, y up
+  // Against the loft of the full blend: the section ring vertices' extreme heights.
+  const CanonicalModel c = blend({&a, &b}, w);
+  const FishModel m = fromCanonical(c);
+  const MeshData mesh = bodyMesh(m);
+  const BodyAxis& ax = m.axis;
+  const double L = ax.length();
+  for (int k = 0; k < kCanonSections; ++k) {
+    double lo = 1e9, hi = -1e9;
+    for (int j = 0; j < kCanonSectionSamples; ++j) {
+      const glm::vec3 p = mesh.positions[1 + k * kCanonSectionSamples + j];
+      const glm::dvec2 photo = worldToPhoto(m, glm::dvec3(p));
+      const double y = glm::dot(photo - ax.tail, ax.normalUp()) / L;
+      lo = std::min(lo, y);
+      hi = std::max(hi, y);
+    }
+    EXPECT_NEAR(o[1 + k].y, lo, 1e-5) << k;  // float mesh positions
+    EXPECT_NEAR(o[2 * kCanonSections + 1 - k].y, hi, 1e-5) << k;
+  }
+  // Unnormalised: everything scales with the sum.
+  std::vector<glm::dvec2> o2;
+  blendBodyOutline(basis, std::vector<double>{0.6, 1.4}, false, o2);
+  for (std::size_t i = 0; i < o.size(); ++i) EXPECT_NEAR(glm::length(o2[i] - 2.0 * o[i]), 0.0, 1e-12);
+  EXPECT_EQ(codeOf([&] { blendBodyOutline(basis, std::vector<double>{1.0}, true, o); }), ExitCode::Usage);
+  blendBodyOutline(basis, std::vector<double>{1.0, -1.0}, true, o);
+  EXPECT_TRUE(o.empty());
+  // Triangles: 2 K of them, covering the polygon's area.
+  blendBodyOutline(basis, w, true, o);
+  std::vector<glm::dvec2> tris;
+  outlineTriangles(o, tris);
+  ASSERT_EQ(tris.size(), 6u * kCanonSections);
+  double area = 0.0;
+  for (std::size_t t = 0; t < tris.size(); t += 3)
+    area += 0.5 * ((tris[t + 1].x - tris[t].x) * (tris[t + 2].y - tris[t].y) -
+                   (tris[t + 2].x - tris[t].x) * (tris[t + 1].y - tris[t].y));
+  EXPECT_NEAR(area, polygonArea(o), 1e-12);
+}
+
+// The proxy outline placed in a box vs the real loft of the same blend placed by frameForBox (the CPU oracle of what
+// `fit -o OUT.glb` then `render --silhouette --body-only` shows).
+TEST(BodyOutlineTest, FrameForBoxPutsTheLoftOnTheProxy) {
+  const CanonicalModel& a = fishA();
+  const CanonicalModel& b = fishB();
+  const std::vector<const CanonicalModel*> models = {&a, &b};
+  const BodyBlendBasis basis = makeBodyBlendBasis(models);
+  for (const bool headRight : {true, false}) {
+    const std::vector<double> w = {0.35, 0.65};
+    std::vector<glm::dvec2> o, placed;
+    blendBodyOutline(basis, w, true, o);
+    const RasterBox box{30, 40, 310, 170};  // stretched: the box is taller than the body's aspect
+    placeInBox(o, box, headRight, placed);
+    const Mask proxy = rasterizePolygon(placed, 341, 213);
+    const BoxFrame bf = frameForBox(o, box, 341, 213, headRight);
+    FromCanonicalOptions opt;
+    opt.frame = bf.frame;
+    opt.heightScale = bf.heightScale;
+    const FishModel m = fromCanonical(blend(models, w), opt);
+    const MeshData mesh = bodyMesh(m);
+    EXPECT_TRUE(isOutwardOriented(mesh));
+    std::vector<glm::dvec2> tris;
+    for (const std::uint32_t i : mesh.indices) tris.push_back(worldToPhoto(m, glm::dvec3(mesh.positions[i])) + 0.5);
+    const Mask loft = rasterizeTriangles(tris, 341, 213);
+    const std::uint64_t diff = xorCount(proxy, loft);
+    std::printf("[ figures  ] proxy vs loft silhouette (%s): %llu of %zu pixels differ, IoU %.5f\n",
+                headRight ? "right" : "left", static_cast<unsigned long long>(diff), proxy.area(), iou(proxy, loft));
+    // Budget: the loft's tips come from the outline spline's extremes, the proxy's from its 64 resampled points,
+    // and the float mesh: a few boundary pixels in all.
+    EXPECT_GE(iou(proxy, loft), 0.99);
+    EXPECT_LT(diff, 60u);  // 13 measured
+  }
+  EXPECT_EQ(codeOf([&] { frameForBox({}, RasterBox{0, 0, 1, 1}, 10, 10, true); }), ExitCode::DataErr);
+}
+
+TEST(RasterTest, PixelCentreSampling) {
+  // Rectangle [10.5, 20.5) x [5, 8]: centres 10.5 .. 19.5 (10 columns) of rows 5, 6, 7 (centres 5.5, 6.5, 7.5).
+  const std::vector<glm::dvec2> rect = {{10.5, 5.0}, {20.5, 5.0}, {20.5, 8.0}, {10.5, 8.0}};
+  const Mask m = rasterizePolygon(rect, 32, 16);
+  EXPECT_EQ(m.area(), 30u);
+  EXPECT_TRUE(m.at(10, 5));
+  EXPECT_FALSE(m.at(20, 5));
+  EXPECT_FALSE(m.at(9, 5));
+  EXPECT_FALSE(m.at(10, 8));
+  // Clipped at the borders.
+  EXPECT_EQ(rasterizePolygon({{-5, -5}, {100, -5}, {100, 100}, {-5, 100}}, 32, 16).area(), 512u);
+  // Non-finite polygon: nothing.
+  EXPECT_EQ(rasterizePolygon({{0, 0}, {std::nan(""), 1}, {5, 5}}, 8, 8).area(), 0u);
+}
+
+TEST(RasterTest, FastXorEqualsRasterisedXor) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> U(-10.0, 90.0);
+  const Mask target = test::synthMask(80, 60, [](double x, double y) {
+    return (x - 40) * (x - 40) / 900.0 + (y - 30) * (y - 30) / 400.0 <= 1.0;
+  });
+  const XorTarget t = makeXorTarget(target);
+  EXPECT_EQ(t.area, target.area());
+  EXPECT_EQ(t.box, (RasterBox{10, 10, 71, 51}));
+  for (int trial = 0; trial < 50; ++trial) {
+    std::vector<glm::dvec2> poly(3 + trial % 9);
+    for (glm::dvec2& p : poly) p = {U(rng), U(rng) * 0.7};
+    EXPECT_EQ(cpuSilhouetteXor(poly, t), xorCount(rasterizePolygon(poly, 80, 60), target)) << trial;
+  }
+  EXPECT_EQ(cpuSilhouetteXor({}, t), t.area);
+  EXPECT_EQ(codeOf([&] { makeXorTarget(Mask(8, 8)); }), ExitCode::DataErr);
+  EXPECT_EQ(codeOf([&] { makeXorTarget(Mask(8, 8, 255)); }), ExitCode::DataErr);
+  EXPECT_EQ(codeOf([&] { makeXorTarget(Mask()); }), ExitCode::DataErr);
+  EXPECT_EQ(codeOf([&] { xorCount(Mask(8, 8), Mask(8, 9)); }), ExitCode::Usage);
+}
+
+TEST(RasterTest, PlaceInBoxFillsTheBox) {
+  const CanonicalModel& a = fishA();
+  const BodyBlendBasis basis = makeBodyBlendBasis({&a});
+  std::vector<glm::dvec2> o, r, l;
+  blendBodyOutline(basis, std::vector<double>{1.0}, true, o);
+  const RasterBox box{20, 30, 320, 130};
+  placeInBox(o, box, true, r);
+  placeInBox(o, box, false, l);
+  const Mask mr = rasterizePolygon(r, 341, 213), ml = rasterizePolygon(l, 341, 213);
+  // The tips are single points: the rows through them may stop a pixel short of the box.
+  for (const Mask* m : {&mr, &ml}) {
+    const RasterBox b = maskBox(*m);
+    EXPECT_NEAR(b.x0, box.x0, 2.0);
+    EXPECT_NEAR(b.x1, box.x1, 2.0);
+    EXPECT_NEAR(b.y0, box.y0, 1.0);
+    EXPECT_NEAR(b.y1, box.y1, 1.0);
+  }
+  EXPECT_NEAR(static_cast<double>(mr.area()), static_cast<double>(ml.area()), 0.01 * mr.area());
+  // Facing right the snout (the rounder, thicker end here is symmetric) lies at the right: the tail tip is left.
+  EXPECT_LT(r[0].x, r[kCanonSections + 1].x);
+  EXPECT_GT(l[0].x, l[kCanonSections + 1].x);
+}
+
+}  // namespace
+}  // namespace fish
