@@ -21,6 +21,7 @@
 #include "geom/error.h"
 #include "io/atomic_file.h"
 #include "io/file_util.h"
+#include "io/gltf_builder.h"
 #include "io/json_util.h"
 #include "seg/image_io.h"
 
@@ -554,30 +555,12 @@ class GlbBuilder {
   GlbBuilder() { gltf.buffers.emplace_back(); }
 
   int addView(const void* data, std::size_t bytes, int target) {
-    Bytes& bin = gltf.buffers[0].data;
-    while (bin.size() % 4 != 0) bin.push_back(0);  // every view starts 4-aligned (floats, uint32 indices)
-    tinygltf::BufferView v;
-    v.buffer = 0;
-    v.byteOffset = bin.size();
-    v.byteLength = bytes;
-    v.target = target;
-    const auto* p = static_cast<const std::uint8_t*>(data);
-    bin.insert(bin.end(), p, p + bytes);
-    gltf.bufferViews.push_back(std::move(v));
-    return static_cast<int>(gltf.bufferViews.size() - 1);
+    return detail::addBufferView(gltf, data, bytes, target);
   }
 
   int addAccessor(int view, int componentType, int type, std::size_t count, std::vector<double> min = {},
                   std::vector<double> max = {}) {
-    tinygltf::Accessor a;
-    a.bufferView = view;
-    a.componentType = componentType;
-    a.type = type;
-    a.count = count;
-    a.minValues = std::move(min);
-    a.maxValues = std::move(max);
-    gltf.accessors.push_back(std::move(a));
-    return static_cast<int>(gltf.accessors.size() - 1);
+    return detail::addAccessor(gltf, view, componentType, type, count, std::move(min), std::move(max));
   }
 
   int addImage(const Image& crop, const std::string& name) {

@@ -12,6 +12,7 @@
 #include <tiny_gltf.h>
 
 #include "geom/error.h"
+#include "io/gltf_builder.h"
 #include "geom/model_builder.h"
 #include "io/atomic_file.h"
 #include "seg/image_io.h"
@@ -29,29 +30,11 @@ struct Builder {
   Builder() { g.buffers.emplace_back(); }
 
   int view(const void* data, std::size_t bytes, int target) {
-    Bytes& bin = g.buffers[0].data;
-    while (bin.size() % 4) bin.push_back(0);
-    tinygltf::BufferView v;
-    v.buffer = 0;
-    v.byteOffset = bin.size();
-    v.byteLength = bytes;
-    v.target = target;
-    const auto* p = static_cast<const std::uint8_t*>(data);
-    bin.insert(bin.end(), p, p + bytes);
-    g.bufferViews.push_back(std::move(v));
-    return static_cast<int>(g.bufferViews.size() - 1);
+    return detail::addBufferView(g, data, bytes, target);
   }
   int accessor(int v, int componentType, int type, std::size_t count, std::vector<double> mn = {},
                std::vector<double> mx = {}) {
-    tinygltf::Accessor a;
-    a.bufferView = v;
-    a.componentType = componentType;
-    a.type = type;
-    a.count = count;
-    a.minValues = std::move(mn);
-    a.maxValues = std::move(mx);
-    g.accessors.push_back(std::move(a));
-    return static_cast<int>(g.accessors.size() - 1);
+    return detail::addAccessor(g, v, componentType, type, count, std::move(mn), std::move(mx));
   }
   int vec3(const std::vector<glm::vec3>& p, bool minMax) {
     std::vector<double> lo, hi;
