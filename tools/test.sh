@@ -14,3 +14,5 @@ echo "== benchmarks (figures only) =="
 "$build/tests/seg/seg_bench"
 "$build/tests/geom/model_bench" --benchmark_min_time=0.2
 "$build/tests/gl/render_bench" --benchmark_min_time=0.2
+"$build/tests/editor/editor_bench" --benchmark_min_time=0.2
+"$build/tests/gl/fit_bench"
