@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "seg/image_io.h"
+#include "support/test_support.h"
 
 namespace fs = std::filesystem;
 using namespace fish;
@@ -24,18 +25,9 @@ struct Result {
   std::string out, err;
 };
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using test::slurp;
 
-std::string quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
+std::string quote(const std::string& s) { return test::shellQuote(s); }
 
 class Cli : public ::testing::Test {
  protected:
@@ -70,7 +62,7 @@ class Cli : public ::testing::Test {
     return "--part " + quote(part + "=" + (fs::path(FISH_DATA_DIR) / fishName / ("scribble_" + part + ".png")).string());
   }
 
-  void writeBytes(const fs::path& p, const std::string& bytes) { std::ofstream(p, std::ios::binary) << bytes; }
+  static void writeBytes(const fs::path& p, const std::string& bytes) { test::writeBytes(p, bytes); }
 
   // A bad input: expected status, a message naming the problem on one line, and no output folder created.
   void expectRefused(const std::string& args, int status, const std::string& needle, const fs::path& out) {

@@ -27,6 +27,7 @@
 #include "gl/synthetic_fish.h"
 #include "io/model_file.h"
 #include "seg/image_io.h"
+#include "support/test_support.h"
 
 namespace fs = std::filesystem;
 using namespace fish;
@@ -39,21 +40,12 @@ struct Result {
   nlohmann::json json() const { return nlohmann::json::parse(out, nullptr, false); }
 };
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using test::slurp;
 
-void writeBytes(const fs::path& p, const std::string& bytes) { std::ofstream(p, std::ios::binary) << bytes; }
+using test::writeBytes;
 
-std::string quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-std::string quote(const fs::path& p) { return quote(p.string()); }
+std::string quote(const std::string& s) { return test::shellQuote(s); }
+std::string quote(const fs::path& p) { return test::shellQuote(p.string()); }
 
 const std::vector<double> k_truth = {0.6, 0.3, 0.1};  // the known blend of models a, b, c
 const std::vector<test::FishShape> k_shapes = {

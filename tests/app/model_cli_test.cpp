@@ -32,21 +32,12 @@ struct Result {
   std::string out, err;
 };
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using test::slurp;
 
-void writeBytes(const fs::path& p, const std::string& bytes) { std::ofstream(p, std::ios::binary) << bytes; }
+using test::writeBytes;
 
-std::string quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-std::string quote(const fs::path& p) { return quote(p.string()); }
+std::string quote(const std::string& s) { return test::shellQuote(s); }
+std::string quote(const fs::path& p) { return test::shellQuote(p.string()); }
 
 // Runs fishmodel with `args` (already shell-quoted) with no display; stdout and stderr captured.
 Result run(const std::string& args, const fs::path& scratch) {

@@ -2,7 +2,9 @@
 // Small helpers shared by the test suites (header-only; tests/ is on every test's include path).
 #include <algorithm>
 #include <filesystem>
+#include <fstream>
 #include <initializer_list>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -40,6 +42,25 @@ void expectError(F&& f, ExitCode code, std::initializer_list<std::string> needle
 template <class F>
 void expectError(F&& f, ExitCode code, const std::string& needle) {
   expectError(std::forward<F>(f), code, {needle});
+}
+
+// Whole file as bytes (empty when it cannot be read).
+inline std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+inline void writeBytes(const std::filesystem::path& p, const std::string& bytes) {
+  std::ofstream(p, std::ios::binary) << bytes;
+}
+
+// One argument for /bin/sh: single-quoted, embedded quotes escaped.
+inline std::string shellQuote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
 }
 
 }  // namespace fish::test
