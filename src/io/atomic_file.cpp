@@ -64,7 +64,9 @@ class TempFile {
       std::snprintf(suffix, sizeof suffix, ".tmp-%ld-%u-%08x", static_cast<long>(::getpid()),
                     counter.fetch_add(1, std::memory_order_relaxed), static_cast<unsigned>(rd()));
       // Hidden, and short enough that a long destination name does not push the temp name over NAME_MAX.
-      std::string name = "." + destName.substr(0, 180) + suffix;
+      // (Built by append: GCC 12 warns falsely on "." + std::string&&, its bug 105329 in -Wrestrict.)
+      std::string name = ".";
+      name.append(destName, 0, 180).append(suffix);
       std::filesystem::path candidate = dir / name;
       int fd = ::open(candidate.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
       if (fd >= 0) {
