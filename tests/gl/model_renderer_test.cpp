@@ -345,7 +345,8 @@ TEST_F(ModelRendererTest, ShadedFaceMatchesAnalyticLighting) {
   back.distance = 100.0f;
   style.textured = true;
   r.render(target, ViewParams::fromOrbit(back), style);
-  const std::uint8_t* b = target.readRgba().at(32, 24);
+  const Image backImage = target.readRgba();  // keep it alive: `b` points into it
+  const std::uint8_t* b = backImage.at(32, 24);
   for (int c = 0; c < 3; ++c) EXPECT_NEAR(int(b[c]), int(std::lround(expected[c] * 255.0f)), 1) << "back " << c;
 }
 
