@@ -22,6 +22,22 @@ std::optional<int> parseInt(std::string_view s) {
   return v;
 }
 
+glm::ivec2 parseSizeOption(std::string_view option, std::string_view v, int maxSide) {
+  const std::size_t x = v.find('x');
+  std::optional<int> w, h;
+  if (x != std::string_view::npos) {
+    w = parseInt(v.substr(0, x));
+    h = parseInt(v.substr(x + 1));
+  }
+  if (!w || !h || *w < 1 || *h < 1 || *w > maxSide || *h > maxSide)
+    throw Error(ExitCode::Usage, std::string(option) + " takes WxH with W and H from 1 to " + std::to_string(maxSide) +
+                                     ", got '" + std::string(v) + "'");
+  if (std::uint64_t(*w) * std::uint64_t(*h) > seg::kMaxPhotoPixels)
+    throw Error(ExitCode::Usage, std::string(option) + " " + std::string(v) + " is over " +
+                                     std::to_string(seg::kMaxPhotoPixels / 1000000) + " megapixels");
+  return {*w, *h};
+}
+
 double since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }

@@ -9,6 +9,7 @@
 #include <string_view>
 #include <vector>
 
+#include <glm/vec2.hpp>
 #include <nlohmann/json.hpp>
 
 #include "geom/part.h"
@@ -20,6 +21,10 @@ namespace fish::cli {
 [[noreturn]] void usage(const std::string& msg);
 // Non-negative decimal integer of at most 9 digits; nullopt otherwise (signs, spaces, empty).
 std::optional<int> parseInt(std::string_view s);
+
+// The value of a --size option: "WxH" with 1 <= W, H <= maxSide and W * H within the photo limit
+// (seg::kMaxPhotoPixels); anything else is a usage error naming the option.
+glm::ivec2 parseSizeOption(std::string_view option, std::string_view v, int maxSide);
 // Seconds since t0.
 double since(std::chrono::steady_clock::time_point t0);
 

@@ -69,19 +69,6 @@ double doubleOption(std::string_view option, std::string_view v) {
   return d;
 }
 
-glm::ivec2 sizeOption(std::string_view v) {
-  const std::size_t x = v.find('x');
-  std::optional<int> w, h;
-  if (x != std::string_view::npos) {
-    w = parseInt(v.substr(0, x));
-    h = parseInt(v.substr(x + 1));
-  }
-  if (!w || !h || *w < 1 || *h < 1 || *w > kMaxFitSize || *h > kMaxFitSize)
-    usage("--size takes WxH with W and H from 1 to " + std::to_string(kMaxFitSize) + ", got '" + std::string(v) +
-          "'");
-  return {*w, *h};
-}
-
 struct FitArgs {
   fs::path db, target, out, weights;
   gl::BodyFitOptions options;
@@ -121,7 +108,7 @@ FitArgs parseFit(std::span<const std::string_view> args) {
       if (!n || *n > 1000000) usage("--iterations must be an integer from 0 to 1000000, got '" + std::string(v) + "'");
       a.options.iterations = *n;
     } else if (arg == "--size") {
-      a.size = sizeOption(value());
+      a.size = parseSizeOption(arg, value(), kMaxFitSize);
     } else {
       usage(arg.starts_with("-") ? "unknown option '" + std::string(arg) + "'"
                                  : "unexpected argument '" + std::string(arg) + "'");

@@ -148,21 +148,6 @@ struct RenderArgs {
   std::string viewName = "side";
 };
 
-glm::ivec2 parseSize(std::string_view v) {
-  const std::size_t x = v.find('x');
-  std::optional<int> w, h;
-  if (x != std::string_view::npos) {
-    w = parseInt(v.substr(0, x));
-    h = parseInt(v.substr(x + 1));
-  }
-  if (!w || !h || *w < 1 || *h < 1 || *w > kMaxRenderSize || *h > kMaxRenderSize)
-    usage("--size takes WxH with W and H from 1 to " + std::to_string(kMaxRenderSize) + ", got '" + std::string(v) +
-          "'");
-  if (std::uint64_t(*w) * std::uint64_t(*h) > seg::kMaxPhotoPixels)
-    usage("--size " + std::string(v) + " is over " + std::to_string(seg::kMaxPhotoPixels / 1000000) + " megapixels");
-  return {*w, *h};
-}
-
 RenderArgs parseRender(std::span<const std::string_view> args) {
   RenderArgs a;
   bool haveOut = false;
@@ -180,7 +165,7 @@ RenderArgs parseRender(std::span<const std::string_view> args) {
     } else if (arg == "--body-only") {
       a.bodyOnly = true;
     } else if (arg == "--size") {
-      a.size = parseSize(value());
+      a.size = parseSizeOption(arg, value(), kMaxRenderSize);
     } else if (arg == "--view") {
       const std::string_view v = value();
       if (v != "side" && v != "front" && v != "top" && v != "three-quarter")
