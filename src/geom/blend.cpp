@@ -201,6 +201,21 @@ void boundsOf(const std::array<glm::dvec2, N>& pts, glm::dvec2& lo, glm::dvec2& 
   }
 }
 
+// Pixels of a W x H photo covering the points' bounding box, with a one-pixel margin (two on the far side for the
+// rounding of a bilinear footprint), clipped to the photo. Inclusive bounds.
+struct PixelWindow {
+  int x0, y0, x1, y1;
+};
+PixelWindow pixelWindowOf(const std::vector<glm::dvec2>& pts, int W, int H) {
+  glm::dvec2 lo(1e300), hi(-1e300);
+  for (const glm::dvec2 p : pts) {
+    lo = glm::min(lo, p);
+    hi = glm::max(hi, p);
+  }
+  return {std::max(0, static_cast<int>(std::floor(lo.x)) - 1), std::max(0, static_cast<int>(std::floor(lo.y)) - 1),
+          std::min(W - 1, static_cast<int>(hi.x) + 2), std::min(H - 1, static_cast<int>(hi.y) + 2)};
+}
+
 CanonicalFin canonFin(const FinModel& f, const Mapper& mp, bool headRight) {
   CanonicalFin c;
   c.present = true;
@@ -390,17 +405,9 @@ FishModel fromCanonical(const CanonicalModel& cm, const FromCanonicalOptions& op
   if (!cm.bodyTexture.empty()) {
     const BodyProfile prof(cm);
     m.bodyTexture = Image(W, H, 4);
-    glm::dvec2 lo(1e300), hi(-1e300);
-    for (const glm::dvec2 p : q) {
-      lo = glm::min(lo, p);
-      hi = glm::max(hi, p);
-    }
-    const int x0 = std::max(0, static_cast<int>(std::floor(lo.x)) - 1);
-    const int x1 = std::min(W - 1, static_cast<int>(hi.x) + 2);
-    const int y0 = std::max(0, static_cast<int>(std::floor(lo.y)) - 1);
-    const int y1 = std::min(H - 1, static_cast<int>(hi.y) + 2);
-    for (int y = y0; y <= y1; ++y)
-      for (int x = x0; x <= x1; ++x) {
+    const PixelWindow win = pixelWindowOf(q, W, H);
+    for (int y = win.y0; y <= win.y1; ++y)
+      for (int x = win.x0; x <= win.x1; ++x) {
         const glm::dvec2 c = mp.toCanon({static_cast<double>(x), static_cast<double>(y)});
         double l = 0, h = 0;
         if (!prof.at(c.x, l, h)) continue;
@@ -437,19 +444,11 @@ FishModel fromCanonical(const CanonicalModel& cm, const FromCanonicalOptions& op
       glm::dvec2 llo, lhi;
       boundsOf(cf.outline, llo, lhi);
       f.texture = Image(W, H, 4);
-      glm::dvec2 lo(1e300), hi(-1e300);
-      for (const glm::dvec2 p : fq) {
-        lo = glm::min(lo, p);
-        hi = glm::max(hi, p);
-      }
-      const int x0 = std::max(0, static_cast<int>(std::floor(lo.x)) - 1);
-      const int x1 = std::min(W - 1, static_cast<int>(hi.x) + 2);
-      const int y0 = std::max(0, static_cast<int>(std::floor(lo.y)) - 1);
-      const int y1 = std::min(H - 1, static_cast<int>(hi.y) + 2);
+      const PixelWindow win = pixelWindowOf(fq, W, H);
       const glm::dvec2 ext = lhi - llo;
       if (ext.x > 0 && ext.y > 0)
-        for (int y = y0; y <= y1; ++y)
-          for (int x = x0; x <= x1; ++x) {
+        for (int y = win.y0; y <= win.y1; ++y)
+          for (int x = win.x0; x <= win.x1; ++x) {
             const glm::dvec2 l = ff.toLocal(mp.toCanon({static_cast<double>(x), static_cast<double>(y)}));
             const double u = (l.x - llo.x) / ext.x * kCanonFinTex - 0.5, v = (lhi.y - l.y) / ext.y * kCanonFinTex - 0.5;
             if (u < -1.0 || v < -1.0 || u > kCanonFinTex || v > kCanonFinTex) continue;
