@@ -9,6 +9,7 @@
 #include <glm/geometric.hpp>
 
 #include "blend_test_util.h"
+#include "support/test_support.h"
 #include "geom/blend.h"
 #include "geom/error.h"
 #include "geom/mesh.h"
@@ -20,14 +21,7 @@ namespace {
 using test::SynthFish;
 using test::synthModel;
 
-ExitCode codeOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.code();
-  }
-  return ExitCode::Ok;
-}
+using test::codeOf;
 
 const CanonicalModel& fishA() {
   static const CanonicalModel c = toCanonical(synthModel({}));

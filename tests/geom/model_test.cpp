@@ -9,6 +9,7 @@
 #include "geom/model_builder.h"
 #include "geom/section_edit.h"
 #include "model_test_util.h"
+#include "support/test_support.h"
 
 using namespace fish;
 
@@ -16,14 +17,7 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-ExitCode codeOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.code();
-  }
-  return ExitCode::Ok;
-}
+using fish::test::codeOf;
 
 void expectClosedOutward(const MeshData& m) {
   EXPECT_EQ(boundaryEdgeCount(m), 0u);

@@ -7,6 +7,7 @@
 #include <cstdio>
 
 #include "blend_test_util.h"
+#include "support/test_support.h"
 #include "geom/blend.h"
 #include "geom/error.h"
 #include "geom/optimize.h"
@@ -17,14 +18,7 @@ namespace {
 using test::SynthFish;
 using test::synthModel;
 
-ExitCode codeOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.code();
-  }
-  return ExitCode::Ok;
-}
+using test::codeOf;
 
 double quadratic(std::span<const double> w) {
   const double c[3] = {0.2, 0.5, 0.3};

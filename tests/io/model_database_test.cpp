@@ -13,20 +13,14 @@
 #include "io/model_database.h"
 #include "io/model_file.h"
 #include "io_test_model.h"
+#include "support/test_support.h"
 
 namespace fish::io {
 namespace {
 
 namespace fs = std::filesystem;
 
-ExitCode codeOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.code();
-  }
-  return ExitCode::Ok;
-}
+using fish::test::codeOf;
 
 class ModelDatabaseTest : public ::testing::Test {
  protected:

@@ -14,20 +14,14 @@
 #include "geom/model_builder.h"
 #include "io/model_file.h"
 #include "io/morph_export.h"
+#include "support/test_support.h"
 
 namespace fish::io {
 namespace {
 
 using test::SynthFish;
 
-ExitCode codeOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.code();
-  }
-  return ExitCode::Ok;
-}
+using fish::test::codeOf;
 
 bool keepImage(tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int, void*) {
   return true;  // the PNG bytes are not decoded here

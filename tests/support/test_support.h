@@ -39,6 +39,17 @@ void expectError(F&& f, ExitCode code, std::initializer_list<std::string> needle
   }
 }
 
+// The exit code of the fish::Error f throws, or ExitCode::Ok when it throws none.
+template <class F>
+ExitCode codeOf(F&& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.code();
+  }
+  return ExitCode::Ok;
+}
+
 template <class F>
 void expectError(F&& f, ExitCode code, const std::string& needle) {
   expectError(std::forward<F>(f), code, {needle});
