@@ -2,6 +2,7 @@
 # codecs from fish_seg.
 add_library(fish_io STATIC
   atomic_file.cpp
+  autosave.cpp
   base64.cpp
   file_util.cpp
   json_util.cpp
@@ -10,6 +11,7 @@ add_library(fish_io STATIC
   model_file.cpp
   project_file.cpp
   segmentation_outputs.cpp
+  settings_file.cpp
   sha256.cpp
   tinygltf_impl.cpp)
 target_link_libraries(fish_io PUBLIC fish_geom PRIVATE fish_seg nlohmann_json::nlohmann_json fish_warnings)

@@ -3,6 +3,11 @@ fish_add_gtest(io_sha256_base64_test SOURCES sha256_base64_test.cpp
   LIBS fish_io fish_geom LABELS io)
 fish_add_gtest(io_atomic_file_test SOURCES atomic_file_test.cpp
   LIBS fish_io fish_geom Threads::Threads LABELS io)
+# Autosave sessions and crash recovery (forks children and SIGKILLs them); UI settings file.
+fish_add_gtest(io_autosave_test SOURCES autosave_test.cpp
+  LIBS fish_io fish_seg fish_geom Threads::Threads LABELS io)
+fish_add_gtest(io_settings_file_test SOURCES settings_file_test.cpp
+  LIBS fish_io fish_geom LABELS io)
 fish_add_gtest(io_project_file_test SOURCES project_file_test.cpp
   LIBS fish_io fish_seg fish_geom nlohmann_json::nlohmann_json LABELS io)
 fish_add_gtest(io_segmentation_outputs_test SOURCES segmentation_outputs_test.cpp
