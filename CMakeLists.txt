@@ -11,6 +11,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(FISH_BUILD_TESTS "Build the tests and benchmarks" ON)
 option(FISH_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+include(tests/fuzz/FuzzOption.cmake)  # FISH_FUZZ: libFuzzer targets (clang only), see docs/fuzzing.md
 
 if(FISH_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
