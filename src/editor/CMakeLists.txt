@@ -3,6 +3,7 @@
 #   (pure tests link only this).
 # - fish_editor: the ImGui shell on top (panels, canvas, EditorApp, runEditor) + fish_gl.
 add_library(fish_editor_model STATIC
+  autosave_controller.cpp
   commands.cpp
   document.cpp
   segmentation_job.cpp)

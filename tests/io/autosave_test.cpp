@@ -493,7 +493,8 @@ TEST(Autosave, FailedAutosaveWritesKeepThePreviousSet) {
   // RLIMIT_FSIZE caps each file: the largest file of the new set decides whether it can be written.
   saveProject(b, dir.path() / "probe.fishproj");
   saveModel(model, dir.path() / "probe.glb");
-  const rlim_t biggest = std::max(fs::file_size(dir.path() / "probe.fishproj"), fs::file_size(dir.path() / "probe.glb"));
+  const rlim_t biggest =
+      std::max(fs::file_size(dir.path() / "probe.fishproj"), fs::file_size(dir.path() / "probe.glb"));
   int failed = 0, saved = 0;
   for (rlim_t limit = 0; limit <= biggest + biggest / 8; limit += biggest / 29 + 1) {
     SCOPED_TRACE("limit " + std::to_string(limit));
