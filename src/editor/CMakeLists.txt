@@ -1,11 +1,12 @@
 # Editor. Two targets so the layering is checked by the linker:
-# - fish_editor_model: Document, commands, undo history, the GrabCut job runner. geom + seg + io, no GL, no ImGui
-#   (pure tests link only this).
+# - fish_editor_model: Document, commands, undo history, the GrabCut job runner, the blend stage's data (model
+#   catalog, weights, fit target). geom + seg + io, no GL, no ImGui (pure tests link only this).
 # - fish_editor: the ImGui shell on top (panels, canvas, EditorApp, runEditor) + fish_gl.
 add_library(fish_editor_model STATIC
   autosave_controller.cpp
   commands.cpp
   document.cpp
+  blend_model.cpp
   segmentation_job.cpp)
 target_include_directories(fish_editor_model PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(fish_editor_model

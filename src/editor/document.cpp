@@ -287,6 +287,12 @@ void Document::openModelFile(const std::filesystem::path& path) {
   m_savedId = currentId();
 }
 
+void Document::setModel(FishModel model, std::string label) {
+  checkModel(model);  // throws; nothing changed yet
+  ModelParams params = model.params;
+  execute(std::make_unique<ReplaceModelCommand>(std::move(model), params, std::move(label)));
+}
+
 void Document::saveModelFile(const std::filesystem::path& path) {
   if (!hasModel()) throw Error(ExitCode::Usage, "save model: build or open a model first");
   io::saveModel(*model(), path);  // atomic; throws and leaves the document unchanged

@@ -27,8 +27,9 @@ namespace fish::editor {
 // What the left mouse button paints. The right button always paints background.
 enum class Tool : std::uint8_t { Foreground, Background, Eraser };
 
-// The editor's stages: painting and GrabCut on the photo, then the 3D model.
-enum class Stage : std::uint8_t { Segmentation, Model };
+// The editor's stages: painting and GrabCut on the photo, the 3D model, and blending database models (the model
+// database, weight sliders, fitting the weights to the body mask).
+enum class Stage : std::uint8_t { Segmentation, Model, Blend };
 
 // Non-undoable editor state (not saved in the project file).
 struct EditorSettings {
@@ -146,6 +147,10 @@ class Document {
   // canvas photo is the model's body and fin textures composited over grey (photo size, RGB); the document is then
   // unmodified and Save writes nothing until the user saves the model or a project explicitly.
   void openModelFile(const std::filesystem::path& path);
+  // Replaces the model with `model` (a blend of database models, a fit) as one command; the model parameters become
+  // model.params. Throws fish::checkModel's DataErr and leaves the document unchanged. The photo, the project and
+  // the model's file stay (Save model writes the new model where the old one was opened from).
+  void setModel(FishModel model, std::string label);
   // io::saveModel (atomic); makes `path` the model's file. Usage without a model.
   void saveModelFile(const std::filesystem::path& path);
 

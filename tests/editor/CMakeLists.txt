@@ -21,3 +21,8 @@ endif()
 add_executable(editor_bench editor_bench.cpp)
 target_link_libraries(editor_bench PRIVATE fish_editor fish_seg fish_io fish_gl benchmark::benchmark fish_warnings)
 target_compile_definitions(editor_bench PRIVATE FISH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The blend stage: its non-GL data (catalog, weights, Document::setModel, fit target) and headless frames of the
+# stage's panels (thumbnails, blending, Apply/undo, the fit on its worker thread).
+fish_add_gtest(editor_blend_document_test SOURCES blend_document_test.cpp LIBS fish_editor_model fish_io fish_geom
+               LABELS editor)
