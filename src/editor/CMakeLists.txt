@@ -1,7 +1,7 @@
 # Editor. Two targets so the layering is checked by the linker:
 # - fish_editor_model: Document, commands, undo history, the GrabCut job runner, the blend stage's data (model
 #   catalog, weights, fit target). geom + seg + io, no GL, no ImGui (pure tests link only this).
-# - fish_editor: the ImGui shell on top (panels, canvas, EditorApp, runEditor) + fish_gl.
+# - fish_editor: the ImGui shell on top (panels, canvas, EditorApp, runEditor, the fit job's GL thread) + fish_gl.
 add_library(fish_editor_model STATIC
   autosave_controller.cpp
   commands.cpp
@@ -20,6 +20,8 @@ add_library(fish_editor STATIC
   panels.cpp
   canvas_panel.cpp
   model_panels.cpp
+  fit_job.cpp
+  blend_panels.cpp
   editor_app.cpp
   editor_main.cpp)
 target_link_libraries(fish_editor

@@ -219,6 +219,15 @@ void EditorApp::drawLayout(glm::vec2 display) {
   if (stage() == Stage::Segmentation) {
     m_tools.draw(*this, {0.0f, menuHeight}, {panelWidth, bodyHeight});
     m_canvas.draw(*this, {panelWidth, menuHeight}, {rightWidth, bodyHeight});
+  } else if (stage() == Stage::Blend) {
+    // Database | blend sliders on the left; 3D viewport on top right, the fit panel below it. The blend panel is drawn
+    // before the viewport, so a slider's new blend is uploaded and rendered in the same frame.
+    const float dbHeight = std::floor(bodyHeight * 0.5f);
+    const float viewHeight = std::floor(bodyHeight * 0.6f);
+    m_databasePanel.draw(*this, {0.0f, menuHeight}, {panelWidth, dbHeight});
+    m_blendPanel.draw(*this, {0.0f, menuHeight + dbHeight}, {panelWidth, bodyHeight - dbHeight});
+    m_viewport.draw(*this, {panelWidth, menuHeight}, {rightWidth, viewHeight});
+    m_fitPanel.draw(*this, {panelWidth, menuHeight + viewHeight}, {rightWidth, bodyHeight - viewHeight});
   } else {
     // Tools | 3D viewport on top; the section panel and the photo canvas below it. Drawn in this order so a
     // control-point drag (section panel) reaches the renderer before the viewport renders in the same frame.
@@ -478,7 +487,8 @@ bool EditorApp::exportScribble(const fs::path& path) {
 }
 
 bool EditorApp::undo() {
-  if (busy() || m_modelView.preview) return false;  // not under a drag: its commit would not match the model
+  if (busy() || m_modelView.dragging()) return false;  // not under a drag: its commit would not match the model
+  if (m_modelView.preview) m_modelView.end();  // an unapplied blend preview: show the document's model again
   const std::string label = m_document.undoLabel();
   try {
     if (!m_document.undo()) return false;
@@ -491,7 +501,8 @@ bool EditorApp::undo() {
 }
 
 bool EditorApp::redo() {
-  if (busy() || m_modelView.preview) return false;
+  if (busy() || m_modelView.dragging()) return false;
+  if (m_modelView.preview) m_modelView.end();
   const std::string label = m_document.redoLabel();
   try {
     if (!m_document.redo()) return false;
@@ -566,6 +577,7 @@ void EditorApp::setStage(Stage stage) {
   if (stage == m_document.settings.stage) return;
   m_modelView.end();  // a half-done drag preview belongs to the stage it started in
   m_document.settings.stage = stage;
+  if (stage == Stage::Blend) m_blend.invalidatePreview();  // show the chosen blend again
   m_canvas.requestFit();  // the canvas changes size between the stages
 }
 

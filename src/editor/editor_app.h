@@ -1,6 +1,7 @@
 #pragma once
 // The editor shell: one Document, the GL canvas renderer, the GrabCut job runner and the panels, drawn as one
-// Dear ImGui frame per frame() call. Works in two set-ups:
+// Dear ImGui frame per frame() call. Three stages (Stage): segmentation, model, and blend (blend_panels.h: the model
+// database, weight sliders, fit to photo). Works in two set-ups:
 // - desktop: constructed with a GLFW window; the glfw backend feeds input and display size;
 // - headless (tests): constructed without a window on any current GL 4.5 context (gl::createHeadlessContext());
 //   the caller sets ImGui::GetIO().MousePos / MouseDown[] / KeysDown[] (GLFW key codes) before each frame().
@@ -15,6 +16,7 @@
 
 #include <glm/vec2.hpp>
 
+#include "editor/blend_panels.h"
 #include "editor/canvas_panel.h"
 #include "editor/document.h"
 #include "editor/model_panels.h"
@@ -80,6 +82,11 @@ class EditorApp {
   const ViewportPanel& viewport() const { return m_viewport; }
   const SectionPanel& sectionPanel() const { return m_section; }
   const ModelPanel& modelTools() const { return m_modelTools; }
+  // --- blend stage
+  BlendStage& blendStage() { return m_blend; }
+  const DatabasePanel& databasePanel() const { return m_databasePanel; }
+  const BlendPanel& blendPanel() const { return m_blendPanel; }
+  const FitPanel& fitPanel() const { return m_fitPanel; }
   // Blocks until a running job is done and applies its outcome now, as frame() would (tests).
   void waitForJob();
   // Quit: asks first when there are unsaved changes (unless `force`, or setConfirmQuit(false)).
@@ -133,6 +140,7 @@ class EditorApp {
   bool m_modelRendererFailed = false;
   ModelView m_modelView;
   SegmentationJob m_job;
+  BlendStage m_blend;  // after the renderers: its fit thread is joined and its thumbnails freed first
 
   MainMenu m_menu;
   ToolPanel m_tools;
@@ -140,6 +148,9 @@ class EditorApp {
   ModelPanel m_modelTools;
   ViewportPanel m_viewport;
   SectionPanel m_section;
+  DatabasePanel m_databasePanel;
+  BlendPanel m_blendPanel;
+  FitPanel m_fitPanel;
   StatusBar m_status;
   PathDialog m_pathDialog;
 

@@ -57,7 +57,9 @@ std::string automationState(const EditorApp& app) {
                 app.canvasMin().x, app.canvasMin().y, app.canvasSize().x, app.canvasSize().y, app.view().zoom,
                 app.view().offset.x, app.view().offset.y, p.photo.width, p.photo.height, strokes, segmented,
                 app.busy() ? "true" : "false", app.openDialogTitle(),
-                app.stage() == Stage::Model ? "model" : "segmentation", app.document().hasModel() ? "true" : "false");
+                app.stage() == Stage::Model   ? "model"
+                : app.stage() == Stage::Blend ? "blend"
+                                              : "segmentation", app.document().hasModel() ? "true" : "false");
   return buf;
 }
 

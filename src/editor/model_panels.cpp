@@ -62,12 +62,25 @@ void ModelView::end() {
   if (!preview) return;
   preview.reset();
   owner = Owner::None;
-  bodyDirty = finsDirty = false;
+  bodyDirty = finsDirty = modelDirty = false;
   uploadedRevision.reset();  // the renderer holds the preview's meshes: upload the Document's model again
+}
+
+void ModelView::showBlend(FishModel model) {
+  preview = std::move(model);
+  owner = Owner::Blend;
+  bodyDirty = finsDirty = false;
+  modelDirty = true;
+  uploadedRevision.reset();
 }
 
 void ModelView::sync(const Document& doc, gl::ModelRenderer& renderer) {
   if (preview) {
+    if (modelDirty) {
+      renderer.setModel(*preview);  // incremental: only what differs from the last upload is sent
+      modelDirty = false;
+      ++uploads;
+    }
     if (bodyDirty) {
       renderer.updateBodyMesh(loft.build(*preview));  // in place: K and S do not change under a drag
       renderer.setSectionCurves(gl::sectionCurves(*preview));
@@ -376,7 +389,7 @@ void ViewportPanel::drawContent(EditorApp& app) {
   // While the picture changes every frame (an orbit or pan drag, a control-point or fin-slider drag) it renders at
   // kInteractiveScale of the resolution: on llvmpipe the full-size textured render is most of such a frame. The
   // full-size render follows on the first frame after the interaction.
-  const bool interactive = (m_drag != Drag::None && m_dragMoved) || mv.preview.has_value();
+  const bool interactive = (m_drag != Drag::None && m_dragMoved) || mv.dragging();
   gl::RenderTarget& target = interactive ? m_fastTarget : m_target;
   const glm::ivec2 size =
       interactive ? glm::max(glm::ivec2(glm::vec2(px) * kInteractiveScale), glm::ivec2(1)) : px;

@@ -35,11 +35,14 @@ class EditorApp;
 
 // What the viewport shows, between Document revisions: the drag preview and what was uploaded to the renderer.
 struct ModelView {
-  enum class Owner : std::uint8_t { None, SectionDrag, FinSlider };
+  // SectionDrag, FinSlider: a drag in the model stage (undo waits for its end). Blend: the blend stage's live result
+  // of the weight sliders, not yet applied (a whole new model, uploaded with setModel; undo simply drops it).
+  enum class Owner : std::uint8_t { None, SectionDrag, FinSlider, Blend };
   std::optional<FishModel> preview;  // the model being dragged (nullopt: the Document's model is shown)
   Owner owner = Owner::None;
   bool bodyDirty = false;            // preview body changed since the last upload
   bool finsDirty = false;            // preview fins changed since the last upload
+  bool modelDirty = false;           // the whole preview changed (Owner::Blend) since the last upload
   BodyLoft loft;                     // incremental loft for the drag path
   std::optional<std::uint64_t> uploadedRevision;  // Document::modelRevision() last given to setModel
   std::uint64_t uploads = 0;         // grows with every upload to the renderer (the viewport re-renders then)
@@ -48,6 +51,10 @@ struct ModelView {
   // Starts a preview as a copy of the Document's model (no-op when one is running). False without a model.
   bool begin(const Document& doc, Owner by);
   void end();  // drops the preview; the Document's model is uploaded again
+  // Shows `model` instead of the Document's (Owner::Blend); replaces a blend preview, ends a drag preview.
+  void showBlend(FishModel model);
+  // A drag preview is running (the Document must not change under it); a blend preview does not count.
+  bool dragging() const { return preview.has_value() && owner != Owner::Blend; }
   // Brings the renderer up to date: preview body/fins in place while previewing, else setModel on a revision change.
   void sync(const Document& doc, gl::ModelRenderer& renderer);
 };

@@ -69,12 +69,16 @@ float MainMenu::draw(EditorApp& app) {
     ImGui::MenuItem("Strokes", nullptr, &doc.settings.showStrokes);
     ImGui::MenuItem("Contours", nullptr, &doc.settings.showContours);
     ImGui::MenuItem("Model splines", nullptr, &doc.settings.showSplines);
+    ImGui::Separator();
+    if (ImGui::MenuItem("Blend stage (database, blend, fit)", nullptr, app.stage() == Stage::Blend))
+      app.setStage(Stage::Blend);
     ImGui::EndMenu();
   }
   // The stages, as two items directly in the bar.
   ImGui::Separator();
   if (ImGui::MenuItem("Segmentation", nullptr, app.stage() == Stage::Segmentation)) app.setStage(Stage::Segmentation);
   if (ImGui::MenuItem("Model", nullptr, app.stage() == Stage::Model)) app.setStage(Stage::Model);
+  if (ImGui::MenuItem("Blend", nullptr, app.stage() == Stage::Blend)) app.setStage(Stage::Blend);
   ImGui::EndMainMenuBar();
   return height;
 }

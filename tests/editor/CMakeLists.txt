@@ -26,3 +26,4 @@ target_compile_definitions(editor_bench PRIVATE FISH_SOURCE_DIR="${PROJECT_SOURC
 # stage's panels (thumbnails, blending, Apply/undo, the fit on its worker thread).
 fish_add_gtest(editor_blend_document_test SOURCES blend_document_test.cpp LIBS fish_editor_model fish_io fish_geom
                LABELS editor)
+fish_add_gtest(blend_stage_test SOURCES blend_stage_test.cpp LIBS fish_editor fish_seg fish_io fish_gl LABELS gl)
