@@ -10,10 +10,17 @@
 //   - a document that is not modified (just opened, saved, or undone back to its file) has its autosave removed:
 //     its file holds the same.
 // A failed autosave (disk full, ...) is reported by lastError() and retried one interval later; it never throws.
+//
+// Writing an autosave of a real project takes about 0.1 s (PNG encoding, three fsync'ed files), too long for one
+// frame, so by default tick() only copies the project and model (a few ms) and a worker thread writes them; the
+// result is picked up by a later tick(). At most one write runs at a time; onSaved(), onCleanExit(), recover(),
+// waitIdle() and the destructor wait for it first.
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "editor/command.h"
@@ -34,9 +41,13 @@ class AutosaveController {
  public:
   using Clock = std::chrono::steady_clock;
 
+  enum class Writes { Background, Inline };
+
   // interval 0 = autosave off (a non-modified document's autosave is still removed). Never throws: when the
   // session cannot be begun (the state folder is not writable, ...) autosave is off and lastError() says why.
-  AutosaveController(io::AutosaveStore& store, std::chrono::seconds interval, Clock::time_point now = Clock::now());
+  // Writes::Inline writes in tick() itself (tests, tools).
+  AutosaveController(io::AutosaveStore& store, std::chrono::seconds interval, Clock::time_point now = Clock::now(),
+                     Writes writes = Writes::Background);
   AutosaveController(const AutosaveController&) = delete;
   AutosaveController& operator=(const AutosaveController&) = delete;
   // Releases the session. An autosave still present (no onCleanExit) stays and is offered by the next start.
@@ -45,8 +56,12 @@ class AutosaveController {
   void setInterval(std::chrono::seconds interval) { m_interval = interval; }
   std::chrono::seconds interval() const { return m_interval; }
 
-  // Call once per frame. Returns true when it wrote an autosave this call.
+  // Call once per frame. Returns true when it wrote an autosave this call (Inline) or started writing one
+  // (Background; saveCount() and hasAutosave() change once it is done).
   bool tick(const Document& doc, Clock::time_point now);
+  // Waits for a background write to finish and takes its result (a no-op when none runs).
+  void waitIdle();
+  bool writing() const { return m_busy; }
   // After a manual save (project or model): removes the autosave when the document is no longer modified().
   void onSaved(const Document& doc);
   // Clean exit (the user saved or chose to discard the changes): removes the autosave and ends the session.
@@ -70,17 +85,22 @@ class AutosaveController {
 
   // --- state, for the status bar
   bool active() const { return m_session.valid(); }
-  bool hasAutosave() const { return m_session.hasAutosave(); }
+  bool hasAutosave() const { return m_hasAutosave; }
   std::uint64_t saveCount() const { return m_saveCount; }
   const std::string& lastError() const { return m_lastError; }
+  // For its id() and folder() (do not call its other members while writing()).
   const io::AutosaveSession& session() const { return m_session; }
 
  private:
   void forget(const io::Recoverable& r);
   void discardOwn();
+  void finish(bool wait);  // joins a finished (or, with wait, any) background write and takes its result
+  void done(const std::string& error, std::uint64_t revision);
+
 
   io::AutosaveStore& m_store;
   io::AutosaveSession m_session;
+  Writes m_writes;
   std::chrono::seconds m_interval;
   Clock::time_point m_since;                    // the interval counts from here
   std::optional<std::uint64_t> m_savedRevision;  // Document::revision() of the autosave on disk
@@ -88,6 +108,13 @@ class AutosaveController {
   std::string m_lastError;
   std::vector<io::Recoverable> m_offered;
   std::vector<std::string> m_messages;
+  bool m_hasAutosave = false;
+  // The background write: the worker touches m_session and m_workerError only; the rest only while !m_busy.
+  std::thread m_worker;
+  bool m_busy = false;
+  std::atomic<bool> m_workerDone{false};
+  std::string m_workerError;
+  std::uint64_t m_workerRevision = 0;
 };
 
 }  // namespace fish::editor

@@ -47,10 +47,11 @@ void newDocument(Document& d, Project p = io::test::makeFishProject()) {
 Stroke dab(float x) { return Stroke{StrokeKind::Foreground, 3.0f, {{x, 10.0f}, {x + 5, 12.0f}}}; }
 
 const Clock::time_point t0 = Clock::time_point{} + 1000h;
+constexpr auto kInline = AutosaveController::Writes::Inline;
 
 TEST(AutosaveController, SavesOnlyWhenModifiedAndTheIntervalHasPassed) {
   io::AutosaveStore store(tempDir("interval"));
-  AutosaveController c(store, 60s, t0);
+  AutosaveController c(store, 60s, t0, kInline);
   ASSERT_TRUE(c.active()) << c.lastError();
   EXPECT_TRUE(c.recoveryOffered().empty());
   Document doc;
@@ -97,7 +98,7 @@ TEST(AutosaveController, SavesOnlyWhenModifiedAndTheIntervalHasPassed) {
 TEST(AutosaveController, UnmodifiedDocumentsAreNotSavedAndLoseTheirAutosave) {
   const fs::path dir = tempDir("unmodified");
   io::AutosaveStore store(dir / "state");
-  AutosaveController c(store, 60s, t0);
+  AutosaveController c(store, 60s, t0, kInline);
   Document doc;
   newDocument(doc);
   doc.saveProjectFile(dir / "fish.fishproj");
@@ -131,7 +132,7 @@ TEST(AutosaveController, UnmodifiedDocumentsAreNotSavedAndLoseTheirAutosave) {
   EXPECT_EQ(c.hasAutosave(), doc.modified());
 
   // Interval 0: autosave off.
-  AutosaveController off(store, 0s, t0);
+  AutosaveController off(store, 0s, t0, kInline);
   ASSERT_TRUE(doc.addStroke(Part::Body, dab(9)));
   EXPECT_FALSE(off.tick(doc, t0 + 100000s));
   EXPECT_FALSE(off.hasAutosave());
@@ -145,14 +146,14 @@ TEST(AutosaveController, RecoveryIsOfferedAfterAnExitWithoutCleanExitOnly) {
   ASSERT_TRUE(doc.addStroke(Part::Pelvic, dab(40)));
   doc.buildModel();
   {
-    AutosaveController first(store, 30s, t0);
+    AutosaveController first(store, 30s, t0, kInline);
     ASSERT_TRUE(first.tick(doc, t0 + 30s));
     // A second instance running at the same time is not offered the first one's autosave.
-    AutosaveController second(store, 30s, t0);
+    AutosaveController second(store, 30s, t0, kInline);
     EXPECT_TRUE(second.recoveryOffered().empty());
   }  // destroyed without onCleanExit: as after a crash
 
-  AutosaveController next(store, 60s, t0);
+  AutosaveController next(store, 60s, t0, kInline);
   ASSERT_EQ(next.recoveryOffered().size(), 1u);
   const io::Recoverable r = next.recoveryOffered()[0];
   EXPECT_EQ(r.error, "");
@@ -172,7 +173,7 @@ TEST(AutosaveController, RecoveryIsOfferedAfterAnExitWithoutCleanExitOnly) {
   // it and a clean exit removes it.
   EXPECT_EQ(next.session().id(), r.session);
   {
-    AutosaveController other(store, 60s, t0);
+    AutosaveController other(store, 60s, t0, kInline);
     EXPECT_TRUE(other.recoveryOffered().empty());
   }
   ASSERT_TRUE(recovered.addStroke(Part::Body, dab(1)));
@@ -193,7 +194,7 @@ TEST(AutosaveController, BrokenSetsCanBeDiscardedAndFailuresNeverThrow) {
   {
     std::ofstream(dir / "sessions" / "1-broken" / "manifest.json") << "garbage";
   }
-  AutosaveController c(store, 10s, t0);
+  AutosaveController c(store, 10s, t0, kInline);
   ASSERT_EQ(c.recoveryOffered().size(), 1u);
   const io::Recoverable broken = c.recoveryOffered()[0];
   EXPECT_NE(broken.error, "");
@@ -219,12 +220,62 @@ TEST(AutosaveController, BrokenSetsCanBeDiscardedAndFailuresNeverThrow) {
   // A store that cannot be created: autosave off, said once, every call harmless.
   std::ofstream(dir / "file") << "x";
   io::AutosaveStore bad(dir / "file" / "state");
-  AutosaveController none(bad, 10s, t0);
+  AutosaveController none(bad, 10s, t0, kInline);
   EXPECT_FALSE(none.active());
   EXPECT_NE(none.lastError().find("autosave is off"), std::string::npos) << none.lastError();
   EXPECT_FALSE(none.tick(doc, t0 + 100s));
   none.onSaved(doc);
   none.onCleanExit();
+}
+
+TEST(AutosaveController, BackgroundWritesOneAtATime) {
+  io::AutosaveStore store(tempDir("background"));
+  Document doc;
+  newDocument(doc);
+  doc.buildModel();
+  {
+    AutosaveController c(store, 60s, t0);  // Writes::Background
+    EXPECT_FALSE(c.tick(doc, t0 + 59s));
+    ASSERT_TRUE(c.tick(doc, t0 + 60s));
+    EXPECT_TRUE(c.writing());
+    // The document goes on changing while the worker writes its copy.
+    for (int i = 0; i < 20; ++i) ASSERT_TRUE(doc.addStroke(Part::Anal, dab(static_cast<float>(i))));
+    EXPECT_FALSE(c.tick(doc, t0 + 61s));
+    c.waitIdle();
+    EXPECT_FALSE(c.writing());
+    EXPECT_EQ(c.lastError(), "");
+    EXPECT_TRUE(c.hasAutosave());
+    EXPECT_EQ(c.saveCount(), 1u);
+    ASSERT_TRUE(c.tick(doc, t0 + 120s));  // the strokes made meanwhile are still pending
+    c.waitIdle();
+    EXPECT_EQ(c.saveCount(), 2u);
+    EXPECT_FALSE(c.tick(doc, t0 + 500s));
+  }  // destroyed without onCleanExit: offered next time
+  const std::vector<io::Recoverable> offered = store.recoverable();
+  ASSERT_EQ(offered.size(), 1u);
+  const io::RecoveredDocument back = store.load(offered[0]);
+  EXPECT_TRUE(back.project == doc.project());
+  ASSERT_TRUE(back.model);
+  EXPECT_TRUE(*back.model == *doc.model());
+}
+
+TEST(AutosaveController, BackgroundWriteOfTheSnapshotIsConsistent) {
+  io::AutosaveStore store(tempDir("snapshot"));
+  Document doc;
+  newDocument(doc);
+  Project atTick;
+  {
+    AutosaveController c(store, 60s, t0);
+    atTick = doc.project();
+    ASSERT_TRUE(c.tick(doc, t0 + 60s));
+    ASSERT_TRUE(doc.addStroke(Part::Anal, dab(3)));  // after the copy: not in this autosave
+    c.waitIdle();
+    EXPECT_EQ(c.saveCount(), 1u);
+    EXPECT_TRUE(c.hasAutosave());
+  }
+  const std::vector<io::Recoverable> offered = store.recoverable();
+  ASSERT_EQ(offered.size(), 1u);
+  EXPECT_TRUE(store.load(offered[0]).project == atTick);
 }
 
 }  // namespace

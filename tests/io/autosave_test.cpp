@@ -541,5 +541,21 @@ TEST(Autosave, FailedAutosaveWritesKeepThePreviousSet) {
   EXPECT_GE(saved, 1);
 }
 
+// What one autosave of a real project costs on the editor's thread (printed; the controller saves at most once per
+// interval, 60 s by default).
+TEST(Autosave, CostOfOneAutosaveOfARealProject) {
+  Scratch dir;
+  AutosaveStore store(dir.path());
+  AutosaveSession s = store.begin();
+  const Project& project = coraltroutProject();
+  const FishModel& model = coraltroutModel();
+  const auto start = std::chrono::steady_clock::now();
+  s.save(project, &model, metaFor("timing"));
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  std::printf("one autosave of the coral trout project (%dx%d) with its model: %.1f ms\n",
+              coraltroutProject().photo.width, coraltroutProject().photo.height, ms);
+  EXPECT_LT(ms, 10000.0);
+}
+
 }  // namespace
 }  // namespace fish::io
