@@ -163,6 +163,15 @@ void writeFileAtomic(const std::filesystem::path& path, std::span<const std::uin
     fail(ExitCode::IoErr, path, "fsync of folder " + displayPath(dir) + " failed", err);
 }
 
+void syncFolder(const std::filesystem::path& dir) {
+  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) throw Error(ExitCode::IoErr, "cannot open folder " + displayPath(dir) + ": " + errnoText(errno));
+  const int err = fsyncRetry(fd);
+  ::close(fd);
+  if (err != 0 && err != EINVAL && err != ENOTSUP)
+    throw Error(ExitCode::IoErr, "fsync of folder " + displayPath(dir) + " failed: " + errnoText(err));
+}
+
 void writeFileAtomic(const std::filesystem::path& path, std::string_view text) {
   writeFileAtomic(path,
                   std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()));

@@ -17,4 +17,8 @@ namespace fish::io {
 void writeFileAtomic(const std::filesystem::path& path, std::span<const std::uint8_t> bytes);
 void writeFileAtomic(const std::filesystem::path& path, std::string_view text);
 
+// fsync of a folder, so that a rename or unlink done in it survives a crash. Throws fish::Error(IoErr) naming the
+// folder when it cannot be opened or synced (file systems without fsync on folders, EINVAL/ENOTSUP, are not errors).
+void syncFolder(const std::filesystem::path& dir);
+
 }  // namespace fish::io

@@ -1,8 +1,14 @@
 // The model database: a folder of .glb model files and its index.json cache (see model_database.h).
 #include "model_database.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
+#include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <map>
 #include <system_error>
 
@@ -296,6 +302,7 @@ void ModelDatabase::remove(const std::string& name) {
   std::error_code ec;
   fs::remove(it->file, ec);
   if (ec) throw Error(ExitCode::IoErr, displayPath(it->file) + ": cannot remove: " + ec.message());
+  syncFolder(m_folder);  // the unlink survives a crash before the index is rewritten
   refresh();
 }
 
@@ -305,9 +312,14 @@ void ModelDatabase::rename(const std::string& from, const std::string& to) {
   if (it == m_entries.end()) usage("no model named " + detail::quote(from) + " in the database");
   if (from == to) return;
   const std::string n = uniqueName(to, true);
-  std::error_code ec;
-  fs::rename(it->file, m_folder / (n + ".glb"), ec);
-  if (ec) throw Error(ExitCode::IoErr, displayPath(it->file) + ": cannot rename: " + ec.message());
+  const fs::path dest = m_folder / (n + ".glb");
+  // RENAME_NOREPLACE: a file that appeared under the new name since uniqueName looked is never overwritten.
+  if (::renameat2(AT_FDCWD, it->file.c_str(), AT_FDCWD, dest.c_str(), RENAME_NOREPLACE) != 0) {
+    const int err = errno;
+    if (err == EEXIST) usage("a model named " + detail::quote(n) + " already exists");
+    throw Error(ExitCode::IoErr, displayPath(it->file) + ": cannot rename: " + std::strerror(err));
+  }
+  syncFolder(m_folder);
   refresh();
 }
 

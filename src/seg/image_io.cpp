@@ -45,6 +45,9 @@ ImageHeader jpegHeader(std::span<const std::uint8_t> b, const std::string& what)
       ++i;
       continue;
     }
+    // libjpeg skips FF 00 as garbage and then scans for the next FF; stepping over it by a length instead would put
+    // this walk out of step with libjpeg, which could then find a larger frame header than the one checked here.
+    if (m == 0x00) dataError(what, "corrupt JPEG header");
     if (m == 0xD8 || (m >= 0xD0 && m <= 0xD7) || m == 0x01) {  // markers without a length
       i += 2;
       continue;
@@ -74,9 +77,14 @@ ImageHeader tiffHeader(std::span<const std::uint8_t> b, const std::string& what)
     const std::size_t e = ifd + 2 + 12 * k;
     if (e + 12 > b.size()) dataError(what, "truncated TIFF header");
     const std::uint16_t tag = u16(e), type = u16(e + 2);
-    const std::uint32_t v = type == 3 ? u16(e + 8) : u32(e + 8);
-    if (tag == 256) w = v;
-    if (tag == 257) h = v;
+    if (tag != 256 && tag != 257) continue;
+    // Only what the TIFF spec allows (one SHORT or LONG in the entry itself): libtiff also reads other types (a
+    // LONG8 from elsewhere in the file) and keeps the first of repeated tags, so anything else could give it a
+    // larger size than the one checked here.
+    if ((type != 3 && type != 4) || u32(e + 4) != 1) dataError(what, "TIFF image size field of an unsupported type");
+    std::int64_t& dim = tag == 256 ? w : h;
+    if (dim >= 0) dataError(what, "TIFF header with a repeated image size field");
+    dim = type == 3 ? u16(e + 8) : u32(e + 8);
   }
   if (w < 0 || h < 0) dataError(what, "TIFF header without image size");
   if (w > INT32_MAX || h > INT32_MAX) dataError(what, "TIFF image size out of range");
@@ -106,8 +114,8 @@ ImageHeader pnmHeader(std::span<const std::uint8_t> b, const std::string& what) 
   long vals[2] = {0, 0};
   for (long& v : vals) {
     while (i < b.size()) {
-      if (b[i] == '#') {
-        while (i < b.size() && b[i] != '\n') ++i;
+      if (b[i] == '#') {  // a comment ends at CR or LF, as in OpenCV's PNM reader
+        while (i < b.size() && b[i] != '\n' && b[i] != '\r') ++i;
       } else if (std::isspace(b[i])) {
         ++i;
       } else {
