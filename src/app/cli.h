@@ -20,7 +20,8 @@ extern const char* const k_buildUsage;
 int runRender(std::span<const std::string_view> args);
 extern const char* const k_renderUsage;
 
-// `fishmodel db add MODEL.glb [--name NAME] --db DIR`, `fishmodel db list --db DIR` (cli_db.cpp).
+// `fishmodel db add MODEL.glb [--name NAME] --db DIR`, `fishmodel db list --db DIR`, `fishmodel db remove NAME
+// --db DIR`, `fishmodel db rename FROM TO --db DIR` (cli_db.cpp).
 int runDb(std::span<const std::string_view> args);
 extern const char* const k_dbUsage;
 

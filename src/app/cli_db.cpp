@@ -1,6 +1,7 @@
-// `fishmodel db add|list`: the model database (io::ModelDatabase, a folder of .glb files plus index.json).
+// `fishmodel db add|list|remove|rename`: the model database (io::ModelDatabase, a folder of .glb files plus index.json).
 #include <iostream>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -16,6 +17,8 @@ namespace fs = std::filesystem;
 const char* const k_dbUsage =
     "usage: fishmodel db add MODEL.glb [--name NAME] [--db DIR]\n"
     "       fishmodel db list [--db DIR]\n"
+    "       fishmodel db remove NAME [--db DIR]\n"
+    "       fishmodel db rename FROM TO [--db DIR]\n"
     "\n"
     "The model database: a folder of fishmodel .glb files with an index (index.json) rebuilt when missing or stale.\n"
     "\n"
@@ -25,10 +28,14 @@ const char* const k_dbUsage =
     "                  made valid; \"-2\", \"-3\", ... appended when taken); an explicit NAME that is taken is refused\n"
     "  list            prints {\"database\",\"models\":[{\"name\",\"file\",\"size\",\"fins\":[kinds],\"broken\",\n"
     "                  \"error\"}]} on stdout, sorted by name\n"
+    "  remove NAME     deletes NAME.glb from the folder\n"
+    "  rename FROM TO  renames FROM.glb to TO.glb (same bytes); TO follows the --name rules and must be free\n"
     "  --db DIR        the database folder (default $XDG_DATA_HOME/fishmodel/models, else\n"
-    "                  ~/.local/share/fishmodel/models); `add` creates it, `list` needs it to exist (exit 66)\n"
+    "                  ~/.local/share/fishmodel/models); `add` creates it, the others need it to exist (exit 66)\n"
     "\n"
-    "add prints {\"name\",\"file\",\"models\"} (models: how many the database now holds).\n";
+    "add prints {\"name\",\"file\",\"models\"}, remove {\"removed\":NAME,\"models\"}, rename\n"
+    "{\"renamed\":{\"from\",\"to\"},\"models\"} (models: how many the database now holds). An unknown NAME or\n"
+    "FROM, an invalid or taken TO: exit 64, nothing changed.\n";
 
 namespace {
 
@@ -51,11 +58,19 @@ int runDb(std::span<const std::string_view> args) {
       std::cout << k_dbUsage;
       return 0;
     }
-  if (args.empty()) usage("db needs a subcommand: add or list");
+  if (args.empty()) usage("db needs a subcommand: add, list, remove or rename");
   const std::string_view sub = args[0];
-  if (sub != "add" && sub != "list") usage("unknown db subcommand '" + std::string(sub) + "' (use add or list)");
+  // Positional arguments each subcommand takes after its name.
+  std::size_t wanted = 0;
+  if (sub == "add" || sub == "remove")
+    wanted = 1;
+  else if (sub == "rename")
+    wanted = 2;
+  else if (sub != "list")
+    usage("unknown db subcommand '" + std::string(sub) + "' (use add, list, remove or rename)");
 
-  fs::path db, model;
+  fs::path db;
+  std::vector<std::string> positional;
   std::string name;
   bool haveName = false;
   for (std::size_t i = 1; i < args.size(); ++i) {
@@ -72,26 +87,44 @@ int runDb(std::span<const std::string_view> args) {
       haveName = true;
     } else if (arg.starts_with("-") && arg != "-") {
       usage("unknown option '" + std::string(arg) + "'");
-    } else if (sub == "add" && model.empty()) {
-      model = fs::path(std::string(arg));
+    } else if (positional.size() < wanted) {
+      positional.emplace_back(arg);
     } else {
       usage("unexpected argument '" + std::string(arg) + "'");
     }
   }
-  if (sub == "add" && model.empty()) usage("missing MODEL.glb");
+  if (positional.size() < wanted) {
+    const char* missing = sub == "add" ? "MODEL.glb" : sub == "remove" ? "NAME" : positional.empty() ? "FROM" : "TO";
+    usage("db " + std::string(sub) + ": missing " + missing);
+  }
   if (haveName && !io::isValidModelName(name))
     usage("--name '" + name + "' is not a valid model name (1..64 of [A-Za-z0-9_.-], not starting with '.' or '-')");
+  if (sub == "rename" && !io::isValidModelName(positional[1]))
+    usage("cannot rename to '" + positional[1] +
+          "': not a valid model name (1..64 of [A-Za-z0-9_.-], not starting with '.' or '-')");
   if (db.empty()) db = io::defaultDatabasePath();
 
+  io::ModelDatabase database(db, /*create=*/sub == "add");
   if (sub == "list") {
-    io::ModelDatabase database(db, /*create=*/false);
     nlohmann::json models = nlohmann::json::array();
     for (const io::ModelEntry& e : database.list()) models.push_back(entryJson(e));
     std::cout << nlohmann::json{{"database", database.folder().string()}, {"models", models}}.dump() << std::endl;
     return 0;
   }
-  io::ModelDatabase database(db, /*create=*/true);
-  const std::string used = database.add(model, name);
+  if (sub == "remove") {
+    database.remove(positional[0]);
+    std::cout << nlohmann::json{{"removed", positional[0]}, {"models", database.list().size()}}.dump() << std::endl;
+    return 0;
+  }
+  if (sub == "rename") {
+    database.rename(positional[0], positional[1]);
+    std::cout << nlohmann::json{{"renamed", {{"from", positional[0]}, {"to", positional[1]}}},
+                                {"models", database.list().size()}}
+                     .dump()
+              << std::endl;
+    return 0;
+  }
+  const std::string used = database.add(fs::path(positional[0]), name);
   const std::vector<io::ModelEntry>& entries = database.list();
   std::string file;
   for (const io::ModelEntry& e : entries)
