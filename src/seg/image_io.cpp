@@ -1,8 +1,14 @@
 #include "image_io.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cctype>
+#include <cstdio>
 #include <fstream>
+#include <iostream>
+#include <mutex>
 #include <system_error>
 
 #include <opencv2/core.hpp>
@@ -146,6 +152,39 @@ void checkPngChunks(std::span<const std::uint8_t> b, const std::string& what) {
   dataError(what, "cannot decode png image (truncated file)");
 }
 
+// Keeps what the decoders print themselves off stderr while it lives: libpng's default error handler (used by
+// OpenCV 4.6) writes "libpng error: ..." and OpenCV's imdecode "imdecode_(''): can't read data: ..." before we
+// throw our own one-line message, which would break the CLI's one-line error contract. File descriptor 2 points at
+// /dev/null meanwhile; decodes are serialised so that two of them never save each other's redirection.
+class QuietStderr {
+ public:
+  QuietStderr() : m_lock(mutex()) {
+    std::fflush(stderr);
+    std::cerr.flush();
+    const int null = ::open("/dev/null", O_WRONLY | O_CLOEXEC);
+    if (null < 0) return;
+    m_saved = ::fcntl(2, F_DUPFD_CLOEXEC, 3);
+    if (m_saved >= 0) ::dup2(null, 2);
+    ::close(null);
+  }
+  ~QuietStderr() {
+    if (m_saved < 0) return;
+    std::fflush(stderr);
+    ::dup2(m_saved, 2);
+    ::close(m_saved);
+  }
+  QuietStderr(const QuietStderr&) = delete;
+  QuietStderr& operator=(const QuietStderr&) = delete;
+
+ private:
+  static std::mutex& mutex() {
+    static std::mutex m;
+    return m;
+  }
+  std::lock_guard<std::mutex> m_lock;
+  int m_saved = -1;
+};
+
 cv::Mat decodeChecked(std::span<const std::uint8_t> bytes, const std::string& what, int flags) {
   const ImageHeader h = readImageHeader(bytes, what);
   if (h.width <= 0 || h.height <= 0) dataError(what, "image has no pixels");
@@ -157,6 +196,7 @@ cv::Mat decodeChecked(std::span<const std::uint8_t> bytes, const std::string& wh
   cv::Mat m;
   try {
     const cv::Mat buf(1, static_cast<int>(bytes.size()), CV_8U, const_cast<std::uint8_t*>(bytes.data()));
+    const QuietStderr quiet;
     m = cv::imdecode(buf, flags);
   } catch (const cv::Exception& e) {
     dataError(what, std::string("cannot decode ") + h.format + " image (" + e.err + ")");
