@@ -9,6 +9,9 @@
 #include "editor/editor_main.h"
 #include "geom/error.h"
 #include "gl/context.h"
+#include "io/model_file.h"
+#include "io/project_file.h"
+#include "seg/image_io.h"
 
 namespace fs = std::filesystem;
 
@@ -26,7 +29,7 @@ const char* const k_usage =
     "  segment ...          segment parts headless (fishmodel segment --help)\n"
     "  build ...            segment and build the 3D model into a .glb (fishmodel build --help)\n"
     "  render ...           render a .glb model to a PNG headless (fishmodel render --help)\n"
-    "  db add|list ...      the model database (fishmodel db --help)\n"
+    "  db add|list|remove|rename ...  the model database (fishmodel db --help)\n"
     "  fit ...              fit blend weights of the database to a body mask (fishmodel fit --help)\n"
     "\n"
     "  --help, -h           this text\n"
@@ -58,6 +61,16 @@ int runDefault() {
   return fish::cli::runSegment(args);
 }
 
+// Loads what `edit` would open, as the editor does by extension; throws the loader's fish::Error.
+void checkEditInput(const fs::path& path) {
+  if (path.extension() == ".fishproj")
+    (void)fish::io::loadProject(path);
+  else if (path.extension() == ".glb")
+    (void)fish::io::loadModel(path);
+  else
+    (void)fish::seg::loadPhoto(path);
+}
+
 int dispatch(const std::vector<std::string_view>& args) {
   if (args.empty()) return runDefault();
   const std::string_view cmd = args[0];
@@ -77,14 +90,19 @@ int dispatch(const std::vector<std::string_view>& args) {
   if (cmd == "fit") return fish::cli::runFit(rest);
   if (cmd == "edit") {
     if (!rest.empty() && (rest[0] == "--help" || rest[0] == "-h")) {
-      std::cout << "usage: fishmodel edit PHOTO|PROJECT.fishproj|MODEL.glb\n\nOpens the editor (needs a display).\n";
+      std::cout << "usage: fishmodel edit PHOTO|PROJECT.fishproj|MODEL.glb\n\nOpens the editor (needs a display). "
+                   "Without one the input is still\nloaded and checked: a file that does not open exits 65 or 66 "
+                   "with its message, any other 69.\n";
       return 0;
     }
     if (rest.size() != 1) throw fish::Error(fish::ExitCode::Usage, "edit takes one PHOTO or PROJECT argument");
     if (!fs::exists(fs::path(std::string(rest[0]))))
       throw fish::Error(fish::ExitCode::NoInput, std::string(rest[0]) + ": no such file");
-    if (!fish::gl::displayAvailable())
+    if (!fish::gl::displayAvailable()) {
+      // Headless: still report a broken input as such (the editor would show the same error in its status bar).
+      checkEditInput(fs::path(std::string(rest[0])));
       throw fish::Error(fish::ExitCode::Unavailable, "no display: the editor needs X11 or Wayland (DISPLAY is unset or unusable)");
+    }
     return fish::editor::runEditor(fs::path(std::string(rest[0])));
   }
   throw fish::Error(fish::ExitCode::Usage, "unknown command '" + std::string(cmd) + "' (see fishmodel --help)");
