@@ -18,11 +18,21 @@ target_compile_definitions(model_cli_tests PRIVATE FISHMODEL_EXE="$<TARGET_FILE:
   FISH_NODE_EXECUTABLE="${FISH_NODE_EXECUTABLE}")
 add_dependencies(model_cli_tests fishmodel)
 
+# Tests that run the fishmodel executable (FISHMODEL_EXE) as a child process: fish_add_cli_gtest(<name> <source>
+# <label>).
+function(fish_add_cli_gtest name source label)
+  fish_add_gtest(${name} SOURCES ${source} LIBS fish_io fish_seg fish_geom nlohmann_json::nlohmann_json LABELS ${label})
+  target_compile_definitions(${name} PRIVATE FISHMODEL_EXE="$<TARGET_FILE:fishmodel>")
+  add_dependencies(${name} fishmodel)
+endfunction()
+
 # `db add|list` and `fit` (database round trip, known-blend recovery, the --iterations 0 baseline, the saved model's
 # render, bad inputs), run as child processes on synthetic models.
-fish_add_gtest(fit_cli_tests
-  SOURCES fit_cli_test.cpp
-  LIBS fish_io fish_seg fish_geom nlohmann_json::nlohmann_json
-  LABELS fit)
-target_compile_definitions(fit_cli_tests PRIVATE FISHMODEL_EXE="$<TARGET_FILE:fishmodel>")
-add_dependencies(fit_cli_tests fishmodel)
+fish_add_cli_gtest(fit_cli_tests fit_cli_test.cpp fit)
+
+# `db remove|rename` (remove then list, rename keeps the bytes, refused calls change nothing).
+fish_add_cli_gtest(db_cli_tests db_cli_test.cpp cli)
+
+# The bad-input catalogue (issue 5): one ctest per case, each a fishmodel child process in its own folder (exit
+# code, message, no signal, the folder byte-identical afterwards).
+fish_add_cli_gtest(bad_input_tests bad_input_test.cpp cli)
