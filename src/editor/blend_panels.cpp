@@ -594,12 +594,12 @@ void FitPanel::drawContent(EditorApp& app) {
   std::snprintf(overlay, sizeof overlay, "%d / %d", p.iteration, p.maxIterations);
   ImGui::ProgressBar(fraction, ImVec2(-1.0f, 0.0f), overlay);
   if (!p.errors.empty()) {
-    const auto [lo, hi] = std::minmax_element(p.errors.begin(), p.errors.end());
+    const float hi = *std::max_element(p.errors.begin(), p.errors.end());
     char label[64];
     std::snprintf(label, sizeof label, "E %.0f", p.errors.back());
-    // The paper's Fig. 9: E (XOR pixels) per iteration.
-    ImGui::PlotLines("##error_curve", p.errors.data(), static_cast<int>(p.errors.size()), 0, label, *lo * 0.95f,
-                     *hi * 1.05f + 1.0f, ImVec2(-1.0f, 90.0f));
+    // The paper's Fig. 9: E (XOR pixels) per iteration, from 0 so the curve's fall reads as a fraction of E(w0).
+    ImGui::PlotLines("##error_curve", p.errors.data(), static_cast<int>(p.errors.size()), 0, label, 0.0f,
+                     hi * 1.05f + 1.0f, ImVec2(-1.0f, 90.0f));
     m_rects.record("error curve");
   }
   const std::optional<FitOutcome>& out = stage.fitOutcome();
