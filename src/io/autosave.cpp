@@ -433,9 +433,9 @@ std::vector<Recoverable> AutosaveStore::recoverable(std::vector<std::string>* me
           r.error = detail::sanitizeLine(e.what());
         }
       }
-      if (r.savedAtUnix == 0) r.savedAtUnix = std::chrono::duration_cast<std::chrono::seconds>(
-                                                  fs::last_write_time(folder, ec).time_since_epoch())
-                                                  .count();  // informational only for a broken set
+      struct stat st {};
+      if (r.savedAtUnix == 0 && ::stat(folder.c_str(), &st) == 0)
+        r.savedAtUnix = st.st_mtime;  // for a broken set: when its folder last changed
       out.push_back(std::move(r));
     } catch (const std::exception& e) {
       note("autosave: " + displayPath(folder) + ": " + e.what());

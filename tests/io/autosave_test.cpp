@@ -383,7 +383,9 @@ TEST(Autosave, BrokenSetsAreListedWithAnErrorAndKeptUntilDiscarded) {
   std::map<std::string, Recoverable> byId;
   for (const Recoverable& r : offered) byId[r.session] = r;
   ASSERT_EQ(byId.size(), 8u);  // the good one and all seven broken ones
-  EXPECT_EQ(offered[0].meta.displayName, "good");  // newest first
+  for (std::size_t i = 1; i < offered.size(); ++i)
+    EXPECT_GE(offered[i - 1].savedAtUnix, offered[i].savedAtUnix);  // newest first
+  EXPECT_EQ(offered.back().session, "7-badmodel");  // saved_at_unix 5 in their manifests; ties by name
   EXPECT_NE(byId["1-garbage"].error.find("manifest.json"), std::string::npos) << byId["1-garbage"].error;
   EXPECT_NE(byId["2-traversal"].error.find("project is not project-1.fishproj"), std::string::npos)
       << byId["2-traversal"].error;
@@ -393,6 +395,13 @@ TEST(Autosave, BrokenSetsAreListedWithAnErrorAndKeptUntilDiscarded) {
   EXPECT_NE(byId["6-othersession"].error.find("does not match its folder"), std::string::npos);
   EXPECT_EQ(byId["7-badmodel"].error, "");
   for (const auto& [id, r] : byId) EXPECT_EQ(r.error.find('\n'), std::string::npos) << r.error;
+  const auto now = std::chrono::duration_cast<std::chrono::seconds>(
+                       std::chrono::system_clock::now().time_since_epoch()).count();
+  EXPECT_LE(std::abs(now - byId["1-garbage"].savedAtUnix), 3600);  // a broken set: its folder's time
+  EXPECT_EQ(byId["4-badproject"].savedAtUnix, 5);                    // a readable manifest: its own
+  EXPECT_EQ(std::count_if(offered.begin(), offered.end(),
+                          [](const Recoverable& r) { return r.meta.displayName == "good" && r.error.empty(); }),
+            1);
 
   for (const char* id : {"1-garbage", "2-traversal", "3-missing", "5-nomanifest", "6-othersession"})
     fish::test::expectError([&] { store.load(byId[id]); }, ExitCode::DataErr, {std::string("autosave")});
