@@ -41,6 +41,11 @@ set_tests_properties(io_model_gltf_validator PROPERTIES LABELS "io;node" FIXTURE
 fish_add_gtest(io_model_database_test SOURCES model_database_test.cpp
   LIBS fish_io fish_geom fish_seg nlohmann_json::nlohmann_json LABELS io)
 
+# Writers interrupted in forked children (RLIMIT_FSIZE caps at many byte offsets, SIGXFSZ, SIGKILL at random
+# moments): project files, model files and the database index always hold the old or the new content and load.
+fish_add_gtest(io_interrupt_test SOURCES interrupt_test.cpp
+  LIBS fish_io fish_geom fish_seg nlohmann_json::nlohmann_json LABELS io)
+
 # Morph-target export: read back with tinygltf (counts, names, weights); the Khronos validator on a sample.
 fish_add_gtest(io_morph_export_test SOURCES morph_export_test.cpp
   LIBS fish_io fish_geom fish_seg LABELS io)
