@@ -116,76 +116,77 @@ int expectOnlyHiddenLeftovers(const fs::path& dir, const std::set<std::string>& 
 
 std::string bytesText(const std::vector<std::uint8_t>& v) { return std::string(v.begin(), v.end()); }
 
-// ---- the project writer ---------------------------------------------------------------------------------------
+// ---- the project and model writers ----------------------------------------------------------------------------
 
-struct Projects {
-  Project oldP = test::makeFullProject(), newP = test::makeFullProject();
-  std::string oldText, newText;
-  Projects() {
-    newP.segmentation.iterations = 3;
-    newP.part(Part::Body).strokes.push_back({StrokeKind::Foreground, 4.0f, {{2.0f, 2.0f}, {20.0f, 12.0f}}});
-    oldText = serializeProject(oldP);
-    newText = serializeProject(newP);
-  }
+// One writer under test: the bytes of the file's old and new versions, the writer itself (save(true) writes the new
+// version, save(false) the old one) and the loader that must accept whatever is left.
+struct Writer {
+  std::string what;
+  std::string fileName;
+  std::string oldBytes, newBytes;
+  std::function<void(const fs::path&, bool)> save;
+  std::function<void(const fs::path&)> load;
 };
 
-// The project file is the old one or the new one, whole, and loads.
-void expectOldOrNewProject(const fs::path& file, const Projects& p, bool mustBeNew) {
-  const std::string text = test::readText(file);
-  EXPECT_TRUE(text == p.oldText || text == p.newText) << "a mix: " << text.size() << " bytes";
-  if (mustBeNew) {
-    EXPECT_EQ(text, p.newText);
-  }
-  EXPECT_NO_THROW((void)loadProject(file));
+// The file is the old version or the new one, whole, and loads.
+void expectOldOrNew(const Writer& w, const fs::path& file) {
+  const std::string bytes = test::readText(file);
+  EXPECT_TRUE(bytes == w.oldBytes || bytes == w.newBytes) << "a mix: " << bytes.size() << " bytes";
+  EXPECT_NO_THROW(w.load(file));
 }
 
-TEST(Interrupt, ProjectWriterUnderFileSizeCaps) {
-  const Projects p;
+// The old version in place, then the writer in a child capped at each offset, stopped by EFBIG or by SIGXFSZ.
+void interruptUnderCaps(const Writer& w) {
   ScratchDir dir;
-  const fs::path file = dir / "fish.fishproj";
+  const fs::path file = dir / w.fileName;
   int rounds = 0;
   for (const Stop stop : {Stop::Efbig, Stop::Sigxfsz})
-    for (const rlim_t cap : capsFor(p.newText.size(), 24, 40)) {
+    for (const rlim_t cap : capsFor(w.newBytes.size(), 24, 40)) {
       SCOPED_TRACE(::testing::Message() << "cap " << cap << (stop == Stop::Efbig ? " EFBIG" : " SIGXFSZ"));
-      saveProject(p.oldP, file);
-      const bool done = runCapped(cap, stop, [&] { saveProject(p.newP, file); });
-      EXPECT_EQ(done, cap >= p.newText.size());
-      expectOldOrNewProject(file, p, done);
-      if (!done) {
-        EXPECT_EQ(test::readText(file), p.oldText);
-      }
-      const int left = expectOnlyHiddenLeftovers(dir.path(), {"fish.fishproj"});
+      writeFileAtomic(file, w.oldBytes);
+      const bool done = runCapped(cap, stop, [&] { w.save(file, true); });
+      EXPECT_EQ(done, cap >= w.newBytes.size());
+      expectOldOrNew(w, file);
+      EXPECT_EQ(test::readText(file), done ? w.newBytes : w.oldBytes);
+      const int left = expectOnlyHiddenLeftovers(dir.path(), {w.fileName});
       if (stop == Stop::Efbig) {
         EXPECT_EQ(left, 0) << "the error path must remove its temporary file";
       }
       ++rounds;
     }
   EXPECT_GE(rounds, 100);
-  std::printf("project writer: %d capped interruptions\n", rounds);
+  std::printf("%s: %d capped interruptions\n", w.what.c_str(), rounds);
 }
 
-TEST(Interrupt, ProjectWriterKilledAtRandomMoments) {
-  const Projects p;
+// A child saving the new and the old version in turn, killed after a random delay of up to maxDelayUs, 30 times.
+void interruptByKills(const Writer& w, unsigned seed, int maxDelayUs) {
   ScratchDir dir;
-  const fs::path file = dir / "fish.fishproj";
-  saveProject(p.oldP, file);
-  std::mt19937 rng(12345);
+  const fs::path file = dir / w.fileName;
+  writeFileAtomic(file, w.oldBytes);
+  std::mt19937 rng(seed);
   int newer = 0, leftovers = 0;
   for (int round = 0; round < 30; ++round) {
     SCOPED_TRACE(round);
-    killAfter(std::chrono::microseconds(std::uniform_int_distribution<int>(0, 20000)(rng)), [&] {
-      for (int i = 0;; ++i) saveProject(i % 2 ? p.oldP : p.newP, file);
+    killAfter(std::chrono::microseconds(std::uniform_int_distribution<int>(0, maxDelayUs)(rng)), [&] {
+      for (int i = 0;; ++i) w.save(file, i % 2 == 0);
     });
-    expectOldOrNewProject(file, p, false);
-    newer += test::readText(file) == p.newText;
-    const int left = expectOnlyHiddenLeftovers(dir.path(), {"fish.fishproj"});
+    expectOldOrNew(w, file);
+    newer += test::readText(file) == w.newBytes;
+    const int left = expectOnlyHiddenLeftovers(dir.path(), {w.fileName});
     EXPECT_LE(left, 1);
     leftovers += left;
   }
-  std::printf("project writer: 30 kills, %d found the new content, %d left a temporary file\n", newer, leftovers);
+  std::printf("%s: 30 kills, %d found the new content, %d left a temporary file\n", w.what.c_str(), newer, leftovers);
 }
 
-// ---- the model writer -----------------------------------------------------------------------------------------
+Writer projectWriter() {
+  Project oldP = test::makeFullProject(), newP = test::makeFullProject();
+  newP.segmentation.iterations = 3;
+  newP.part(Part::Body).strokes.push_back({StrokeKind::Foreground, 4.0f, {{2.0f, 2.0f}, {20.0f, 12.0f}}});
+  return {"project writer", "fish.fishproj", serializeProject(oldP), serializeProject(newP),
+          [oldP, newP](const fs::path& f, bool newer) { saveProject(newer ? newP : oldP, f); },
+          [](const fs::path& f) { (void)loadProject(f); }};
+}
 
 struct Models {
   FishModel oldM = test::makeHandModel(), newM = test::makeBuiltModel();
@@ -196,59 +197,21 @@ struct Models {
   }
 };
 
-void expectOldOrNewModel(const fs::path& file, const Models& m, bool mustBeNew) {
-  const std::string bytes = test::readText(file);
-  EXPECT_TRUE(bytes == m.oldBytes || bytes == m.newBytes) << "a mix: " << bytes.size() << " bytes";
-  if (mustBeNew) {
-    EXPECT_EQ(bytes.size(), m.newBytes.size());
-  }
-  EXPECT_NO_THROW((void)loadModel(file));
+Writer modelWriter(const Models& m) {
+  return {"model writer", "fish.glb", m.oldBytes, m.newBytes,
+          [&m](const fs::path& f, bool newer) { saveModel(newer ? m.newM : m.oldM, f); },
+          [](const fs::path& f) { (void)loadModel(f); }};
 }
 
+TEST(Interrupt, ProjectWriterUnderFileSizeCaps) { interruptUnderCaps(projectWriter()); }
+TEST(Interrupt, ProjectWriterKilledAtRandomMoments) { interruptByKills(projectWriter(), 12345, 20000); }
 TEST(Interrupt, ModelWriterUnderFileSizeCaps) {
   const Models m;
-  ScratchDir dir;
-  const fs::path file = dir / "fish.glb";
-  int rounds = 0;
-  for (const Stop stop : {Stop::Efbig, Stop::Sigxfsz})
-    for (const rlim_t cap : capsFor(m.newBytes.size(), 24, 40)) {
-      SCOPED_TRACE(::testing::Message() << "cap " << cap << (stop == Stop::Efbig ? " EFBIG" : " SIGXFSZ"));
-      writeFileAtomic(file, m.oldBytes);
-      const bool done = runCapped(cap, stop, [&] { saveModel(m.newM, file); });
-      EXPECT_EQ(done, cap >= m.newBytes.size());
-      expectOldOrNewModel(file, m, done);
-      if (!done) {
-        EXPECT_EQ(test::readText(file), m.oldBytes);
-      }
-      const int left = expectOnlyHiddenLeftovers(dir.path(), {"fish.glb"});
-      if (stop == Stop::Efbig) {
-        EXPECT_EQ(left, 0) << "the error path must remove its temporary file";
-      }
-      ++rounds;
-    }
-  EXPECT_GE(rounds, 100);
-  std::printf("model writer: %d capped interruptions\n", rounds);
+  interruptUnderCaps(modelWriter(m));
 }
-
 TEST(Interrupt, ModelWriterKilledAtRandomMoments) {
   const Models m;
-  ScratchDir dir;
-  const fs::path file = dir / "fish.glb";
-  writeFileAtomic(file, m.oldBytes);
-  std::mt19937 rng(777);
-  int newer = 0, leftovers = 0;
-  for (int round = 0; round < 30; ++round) {
-    SCOPED_TRACE(round);
-    killAfter(std::chrono::microseconds(std::uniform_int_distribution<int>(0, 60000)(rng)), [&] {
-      for (int i = 0;; ++i) saveModel(i % 2 ? m.oldM : m.newM, file);
-    });
-    expectOldOrNewModel(file, m, false);
-    newer += test::readText(file) == m.newBytes;
-    const int left = expectOnlyHiddenLeftovers(dir.path(), {"fish.glb"});
-    EXPECT_LE(left, 1);
-    leftovers += left;
-  }
-  std::printf("model writer: 30 kills, %d found the new content, %d left a temporary file\n", newer, leftovers);
+  interruptByKills(modelWriter(m), 777, 60000);
 }
 
 // ---- the database index writer --------------------------------------------------------------------------------
