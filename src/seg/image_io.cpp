@@ -193,6 +193,10 @@ cv::Mat decodeChecked(std::span<const std::uint8_t> bytes, const std::string& wh
     dataError(what, std::to_string(h.width) + "x" + std::to_string(h.height) + " image is larger than the " +
                         std::to_string(kMaxPhotoPixels / 1000000) + " megapixel limit");
   if (h.format == "png") checkPngChunks(bytes, what);
+  // OpenCV picks its decoder by signature and tries DICOM (GDCM) before all but BMP: "DICM" at byte 128 makes it
+  // hand any of these formats to GDCM, which aborts the process on a malformed file (an assert, found by fuzzing).
+  if (bytes.size() >= 132 && std::equal(bytes.begin() + 128, bytes.begin() + 132, "DICM"))
+    dataError(what, "has a DICOM signature at byte 128; not decoded as " + h.format);
   cv::Mat m;
   try {
     const cv::Mat buf(1, static_cast<int>(bytes.size()), CV_8U, const_cast<std::uint8_t*>(bytes.data()));
