@@ -33,7 +33,7 @@ namespace fs = std::filesystem;
 
 const char* const k_fitUsage =
     "usage: fishmodel fit --db DIR --target MASK.png -o OUT.glb [--method paper|simplex] [--eps E] [--step T]\n"
-    "                     [--iterations N] [--size WxH] [--weights START.json]\n"
+    "                     [--iterations N] [--size WxH] [--weights START.json] [--no-tilt]\n"
     "\n"
     "Fits blend weights of the database models so that the blended body's side-view silhouette matches a body mask\n"
     "(Tamiya & Dobashi): E(w) = XOR pixel count of the rendered silhouette (its bounding box mapped onto the mask's)\n"
@@ -45,7 +45,9 @@ const char* const k_fitUsage =
     "                     render OUT.glb --silhouette --body-only` draws the fitted silhouette at the mask's size\n"
     "                     (with --size WxH, the fit's size); written atomically, untouched on any failure\n"
     "  --method M         simplex (default): weights on the simplex, directional differences, line search,\n"
-    "                     coarse-to-fine probe; paper: central differences + fixed-step gradient descent\n"
+    "                     coarse-to-fine probe, then the frame tilt jointly with the weights (|tilt| <= 20 degrees);\n"
+    "                     paper: central differences + fixed-step gradient descent, axis horizontal\n"
+    "  --no-tilt          simplex: keep the axis horizontal (weights only)\n"
     "  --eps E            paper: difference step (default 0.001), > 0\n"
     "  --step T           paper: gradient step (default 0.00002), > 0\n"
     "  --iterations N     iterations (default paper 315, simplex 60); 0 returns the starting weights (the baseline)\n"
@@ -55,7 +57,8 @@ const char* const k_fitUsage =
     "  --db DIR           the database (see fishmodel db --help)\n"
     "\n"
     "Prints {\"method\",\"weights\":{NAME:w},\"iterations\",\"evaluations\",\"error\":[E per iteration, E(w0)\n"
-    "first],\"iou\",\"seconds\",\"head_right\",\"size\":[W,H],\"total_seconds\"} on stdout (seconds: the optimisation).\n";
+    "first],\"iou\",\"seconds\",\"head_right\",\"tilt_degrees\",\"size\":[W,H],\"total_seconds\"} on stdout\n"
+    "(seconds: the optimisation; tilt_degrees: the fitted axis tilt, positive = snout lower, 0 for paper).\n";
 
 namespace {
 
@@ -109,6 +112,8 @@ FitArgs parseFit(std::span<const std::string_view> args) {
       a.options.iterations = *n;
     } else if (arg == "--size") {
       a.size = parseSizeOption(arg, value(), kMaxFitSize);
+    } else if (arg == "--no-tilt") {
+      a.options.jointTilt = false;
     } else {
       usage(arg.starts_with("-") ? "unknown option '" + std::string(arg) + "'"
                                  : "unexpected argument '" + std::string(arg) + "'");
@@ -133,23 +138,6 @@ void checkOutputFile(const fs::path& out) {
 
 // Box-filtered resample: a destination pixel is inside when at least half of its 4 x 4 sample points (nearest
 // source pixel each) are.
-Mask resample(const Mask& in, glm::ivec2 size) {
-  if (size == glm::ivec2(in.width, in.height)) return in;
-  Mask out(size.x, size.y);
-  for (int y = 0; y < size.y; ++y)
-    for (int x = 0; x < size.x; ++x) {
-      int n = 0;
-      for (int sy = 0; sy < 4; ++sy)
-        for (int sx = 0; sx < 4; ++sx) {
-          const int ix = std::min(in.width - 1, int((x + (sx + 0.5) / 4.0) * in.width / size.x));
-          const int iy = std::min(in.height - 1, int((y + (sy + 0.5) / 4.0) * in.height / size.y));
-          n += in.at(ix, iy);
-        }
-      out.set(x, y, n >= 8);
-    }
-  return out;
-}
-
 std::vector<double> loadStartWeights(const fs::path& file, const std::vector<std::string>& names) {
   const std::string text = io::readFileLimited(file, 1 << 20);
   nlohmann::json j = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
@@ -173,45 +161,6 @@ std::vector<double> loadStartWeights(const fs::path& file, const std::vector<std
   return w;
 }
 
-// The blend of `weights` (negatives clipped, renormalised) placed in a W0 x H0 photo frame so that its body's
-// side-view silhouette fills `box` (raster frame of that photo) the way the fit's placement does: the outline's
-// bounding box mapped onto the box. The canonical frame has one length for both axes, so the model's heights
-// (section centres, radii u, outline y, fin attachments) are scaled by sy / sx first; depths keep sx.
-FishModel placedBlend(const std::vector<const CanonicalModel*>& models, std::span<const double> weights,
-                      bool headRight, const RasterBox& box, glm::ivec2 frame) {
-  std::vector<double> w(weights.begin(), weights.end());
-  double sum = 0.0;
-  for (double& v : w) sum += (v = std::max(v, 0.0));
-  if (!(sum > 0.0)) throw Error(ExitCode::DataErr, "the fitted weights are all <= 0: nothing to save");
-  for (double& v : w) v /= sum;
-  CanonicalModel c = blend(models, w, /*normalise=*/true);
-
-  std::vector<glm::dvec2> outline;
-  blendBodyOutline(makeBodyBlendBasis(models), w, true, outline);
-  glm::dvec2 lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
-  for (const glm::dvec2& p : outline) lo = glm::min(lo, p), hi = glm::max(hi, p);
-  if (!(hi.x > lo.x) || !(hi.y > lo.y)) throw Error(ExitCode::DataErr, "the fitted body outline is degenerate");
-  const double sx = (box.x1 - box.x0) / (hi.x - lo.x), sy = (box.y1 - box.y0) / (hi.y - lo.y);
-  const double k = sy / sx;
-  for (CanonicalSection& s : c.sections) {
-    s.offset *= k;
-    s.a *= k;
-    for (glm::dvec2& p : s.shape) p.x *= k;  // u (height); v (depth) keeps the body length scale
-  }
-  for (glm::dvec2& p : c.outline) p.y *= k;
-  for (CanonicalFin& f : c.fins) f.attach.y *= k;
-
-  FromCanonicalOptions opt;
-  opt.frame.photoWidth = frame.x;
-  opt.frame.photoHeight = frame.y;
-  opt.frame.length = sx;
-  opt.frame.headRight = headRight;
-  opt.frame.tiltDegrees = 0.0;
-  // Canonical (x, y) -> photo = tail + L (x dir + y up), dir = (+-1, 0), up = (0, -1); photo = raster - 0.5.
-  opt.frame.tail = {headRight ? box.x0 - 0.5 - lo.x * sx : box.x1 - 0.5 + lo.x * sx, box.y0 - 0.5 + hi.y * sy};
-  return fromCanonical(c, opt);
-}
-
 }  // namespace
 
 int runFit(std::span<const std::string_view> args) {
@@ -231,7 +180,7 @@ int runFit(std::span<const std::string_view> args) {
   if (area == original.data.size())
     throw Error(ExitCode::DataErr, io::displayPath(a.target) +
                                        ": target mask is all inside (no outline to fit; is it inverted?)");
-  const Mask target = a.size ? resample(original, *a.size) : original;
+  const Mask target = a.size ? resampleMask(original, a.size->x, a.size->y) : original;
   if (target.area() == 0 || target.area() == target.data.size())
     throw Error(ExitCode::DataErr, io::displayPath(a.target) + ": target mask is " +
                                        (target.area() == 0 ? "empty" : "all inside") + " after resampling to --size");
@@ -264,7 +213,8 @@ int runFit(std::span<const std::string_view> args) {
   const RasterBox fitBox = maskBox(target);
   const double fx = double(original.width) / target.width, fy = double(original.height) / target.height;
   const RasterBox box{fitBox.x0 * fx, fitBox.y0 * fy, fitBox.x1 * fx, fitBox.y1 * fy};
-  const FishModel model = placedBlend(models, r.weights, r.headRight, box, {original.width, original.height});
+  const FishModel model =
+      placeBlendInBox(models, r.weights, r.headRight, r.tiltDegrees, box, original.width, original.height);
   checkModel(model);  // Software-level bug guard: never save what the loader would refuse
   io::saveModel(model, a.out);
 
@@ -274,6 +224,7 @@ int runFit(std::span<const std::string_view> args) {
                               {"iterations", r.iterations}, {"evaluations", r.evaluations},
                               {"error", r.errors},         {"iou", r.iou},
                               {"seconds", r.seconds},      {"head_right", r.headRight},
+                              {"tilt_degrees", r.tiltDegrees},
                               {"size", {target.width, target.height}}, {"total_seconds", since(t0)}};
   std::cout << out.dump() << std::endl;
   return 0;

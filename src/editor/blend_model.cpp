@@ -137,26 +137,6 @@ FishModel blendChosen(const BlendInputs& inputs, bool normalise) {
 
 // --- fit to photo
 
-Mask resampleMask(const Mask& in, glm::ivec2 size) {
-  if (size == glm::ivec2(in.width, in.height)) return in;
-  Mask out(size.x, size.y);
-  if (in.empty()) return out;
-  constexpr int kSub = 4;  // sample points per axis
-  for (int y = 0; y < size.y; ++y)
-    for (int x = 0; x < size.x; ++x) {
-      int inside = 0;
-      for (int j = 0; j < kSub; ++j) {
-        const int sy = std::min(in.height - 1, static_cast<int>((y + (j + 0.5) / kSub) * in.height / size.y));
-        for (int i = 0; i < kSub; ++i) {
-          const int sx = std::min(in.width - 1, static_cast<int>((x + (i + 0.5) / kSub) * in.width / size.x));
-          inside += in.at(sx, sy) ? 1 : 0;
-        }
-      }
-      out.set(x, y, 2 * inside >= kSub * kSub);
-    }
-  return out;
-}
-
 Mask fitTarget(const Project& project, glm::ivec2 size) {
   if (size.x < 1 || size.y < 1 || size.x > kMaxFitSide || size.y > kMaxFitSide)
     throw Error(ExitCode::Usage, "fit size must be 1.." + std::to_string(kMaxFitSide) + " pixels on each side");
@@ -169,25 +149,9 @@ Mask fitTarget(const Project& project, glm::ivec2 size) {
       throw Error(ExitCode::DataErr, std::string("the body mask is all inside") + when + " (nothing to fit)");
   };
   check(body.mask, "");
-  Mask target = resampleMask(body.mask, size);
+  Mask target = resampleMask(body.mask, size.x, size.y);
   check(target, " at the fit size");
   return target;
-}
-
-FishModel placedBlend(const std::vector<const CanonicalModel*>& models, const std::vector<double>& weights,
-                      bool headRight, const RasterBox& box, glm::ivec2 frame) {
-  std::vector<double> w(weights.size());
-  double sum = 0.0;
-  for (std::size_t i = 0; i < w.size(); ++i) sum += w[i] = std::isfinite(weights[i]) ? std::max(weights[i], 0.0) : 0.0;
-  if (!(sum > 0.0)) throw Error(ExitCode::DataErr, "the fitted weights are all <= 0: nothing to place");
-  for (double& v : w) v /= sum;
-  std::vector<glm::dvec2> outline;
-  blendBodyOutline(makeBodyBlendBasis(models), w, /*normalise=*/true, outline);
-  const BoxFrame f = frameForBox(outline, box, frame.x, frame.y, headRight);
-  FromCanonicalOptions opt;
-  opt.frame = f.frame;
-  opt.heightScale = f.heightScale;
-  return fromCanonical(blend(models, w, /*normalise=*/true), opt);
 }
 
 }  // namespace fish::editor

@@ -7,7 +7,7 @@
 //   [0, 1] and NaN becomes 0 (clampWeight), so the UI cannot produce a weight fish::blend refuses; a sum of 0 is
 //   reported as a fish::Error(DataErr) by blendChosen instead of being blended.
 // - The fit's target and placement: the document's body mask resampled to the fit size (fitTarget), and the fitted
-//   blend placed back in the photo's frame (placedBlend, via fish::frameForBox), so an applied fit sits on the photo
+//   blend placed back in the photo's frame (fish::placeBlendInBox), so an applied fit sits on the photo
 //   the way `fishmodel fit -o` saves it.
 #include <cstdint>
 #include <filesystem>
@@ -96,15 +96,8 @@ FishModel blendChosen(const BlendInputs& inputs, bool normalise);
 inline constexpr glm::ivec2 kPaperFitSize{341, 213};  // the paper's target resolution
 inline constexpr int kMaxFitSide = 4096;
 
-// Box-filtered resample of a mask: a destination pixel is inside when at least half of its 4 x 4 sample points
-// (nearest source pixel each) are. The same size returns the mask unchanged.
-Mask resampleMask(const Mask& in, glm::ivec2 size);
 // The fit's target: the project's body mask resampled to `size` (1..kMaxFitSide each, else Usage). DataErr without a
 // segmented body, or when the mask is empty or all inside (before or after resampling).
 Mask fitTarget(const Project& project, glm::ivec2 size);
-// The blend of `weights` (negatives clipped to 0, renormalised; all <= 0: DataErr) placed in a frame.x x frame.y
-// photo so that its body silhouette fills `box` (raster frame of that photo), facing right when headRight.
-FishModel placedBlend(const std::vector<const CanonicalModel*>& models, const std::vector<double>& weights,
-                      bool headRight, const RasterBox& box, glm::ivec2 frame);
 
 }  // namespace fish::editor

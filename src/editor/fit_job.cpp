@@ -70,7 +70,8 @@ void FitJob::run(FitRequest request) {
     const double fx = static_cast<double>(request.photoSize.x) / request.target.width;
     const double fy = static_cast<double>(request.photoSize.y) / request.target.height;
     const RasterBox box{fitBox.x0 * fx, fitBox.y0 * fy, fitBox.x1 * fx, fitBox.y1 * fy};
-    out.model = placedBlend(models, out.result.weights, out.result.headRight, box, request.photoSize);
+    out.model = placeBlendInBox(models, out.result.weights, out.result.headRight, out.result.tiltDegrees, box,
+                                request.photoSize.x, request.photoSize.y);
     out.ok = true;
     char buf[160];
     std::snprintf(buf, sizeof buf, "Fit (%s)%s: %d iterations, %lld evaluations, E %.0f -> %.0f, IoU %.4f (%.2f s)",

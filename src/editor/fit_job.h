@@ -48,7 +48,7 @@ struct FitOutcome {
   std::string message;              // error, or a one-line summary
   std::vector<std::string> names;
   gl::BodyFitResult result;
-  std::optional<FishModel> model;   // the fitted blend placed on the photo (placedBlend); nullopt when !ok
+  std::optional<FishModel> model;   // the fitted blend placed on the photo (fish::placeBlendInBox); nullopt when !ok
 };
 
 // The iteration budget gl::fitBodyBlend gives `options` (for the progress bar).

@@ -762,6 +762,123 @@ BoxFrame frameForBox(const std::vector<glm::dvec2>& c, const RasterBox& box, int
   return f;
 }
 
+glm::dvec2 BoxPlacement::apply(glm::dvec2 c) const {
+  const double t = tiltDegrees * kDegToRad, ct = std::cos(t), st = std::sin(t);
+  const glm::dvec2 q(c.x * ct + heightScale * c.y * st, c.x * st - heightScale * c.y * ct);
+  return tail + length * glm::dvec2(headRight ? q.x : -q.x, q.y);
+}
+
+BoxPlacement placementForBox(const std::vector<glm::dvec2>& c, const RasterBox& box, bool headRight,
+                             double tiltDegrees) {
+  BoxPlacement p;
+  p.headRight = headRight;
+  p.tiltDegrees = tiltDegrees;
+  const double bw = box.x1 - box.x0, bh = box.y1 - box.y0;
+  if (c.size() < 3 || !(bw > 0.0) || !(bh > 0.0) || !std::isfinite(bw) || !std::isfinite(bh) ||
+      !std::isfinite(tiltDegrees) || std::abs(tiltDegrees) >= 45.0)
+    return p;
+  const double t = tiltDegrees * kDegToRad, ct = std::cos(t), st = std::sin(t);
+  // Extents of q for a given hs: x' = x ct + hs y st, y' = x st - hs y ct.
+  struct Ext {
+    double x0, x1, y0, y1;
+  };
+  auto extents = [&](double hs) {
+    constexpr double inf = std::numeric_limits<double>::infinity();
+    Ext e{inf, -inf, inf, -inf};
+    for (const glm::dvec2 v : c) {
+      const double qx = v.x * ct + hs * v.y * st, qy = v.x * st - hs * v.y * ct;
+      e.x0 = std::min(e.x0, qx);
+      e.x1 = std::max(e.x1, qx);
+      e.y0 = std::min(e.y0, qy);
+      e.y1 = std::max(e.y1, qy);
+    }
+    return e;
+  };
+  glm::dvec2 lo = c[0], hi = c[0];
+  for (const glm::dvec2 v : c) {
+    lo = glm::min(lo, v);
+    hi = glm::max(hi, v);
+  }
+  const glm::dvec2 ext = hi - lo;
+  if (!(ext.x > 0.0) || !(ext.y > 0.0) || !std::isfinite(ext.x) || !std::isfinite(ext.y)) return p;
+  const double rho = bh / bw;
+  double hs = rho * ext.x / ext.y;  // exact at tilt 0
+  Ext e = extents(hs);
+  for (int it = 0; it < 40; ++it) {
+    const double w = e.x1 - e.x0, h = e.y1 - e.y0;
+    if (!(w > 0.0) || !(h > 0.0)) return p;
+    const double ratio = h / w;
+    if (std::abs(ratio - rho) <= 1e-13 * rho) break;
+    hs *= rho / ratio;
+    if (!(hs > 0.0) || !std::isfinite(hs)) return p;
+    e = extents(hs);
+  }
+  auto ratioOf = [&](const Ext& x) { return (x.y1 - x.y0) / (x.x1 - x.x0); };
+  if (!(std::abs(ratioOf(e) - rho) <= 1e-12 * rho)) {
+    // The fixed point converges slowly (or not at all) for large tilts: bisect log hs on a bracket instead (the
+    // aspect grows with hs).
+    double lo = std::log(rho * ext.x / ext.y) - 6.0, hi = lo + 12.0;
+    if (!(ratioOf(extents(std::exp(lo))) < rho) || !(ratioOf(extents(std::exp(hi))) > rho)) return p;
+    for (int it = 0; it < 200 && hi - lo > 1e-15; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      (ratioOf(extents(std::exp(mid))) < rho ? lo : hi) = mid;
+    }
+    hs = std::exp(0.5 * (lo + hi));
+    e = extents(hs);
+  }
+  const double w = e.x1 - e.x0, h = e.y1 - e.y0;
+  if (!(w > 0.0) || !(h > 0.0) || std::abs(h / w - rho) > 1e-9 * rho) return p;
+  p.heightScale = hs;
+  p.length = bw / w;
+  p.tail = {headRight ? box.x0 - p.length * e.x0 : box.x0 + p.length * e.x1, box.y0 - p.length * e.y0};
+  p.valid = true;
+  return p;
+}
+
+void placeInBox(const std::vector<glm::dvec2>& c, const RasterBox& box, bool headRight, double tiltDegrees,
+                std::vector<glm::dvec2>& out) {
+  if (tiltDegrees == 0.0) return placeInBox(c, box, headRight, out);
+  out.clear();
+  const BoxPlacement p = placementForBox(c, box, headRight, tiltDegrees);
+  if (!p.valid) return;
+  out.resize(c.size());
+  for (std::size_t i = 0; i < c.size(); ++i) out[i] = p.apply(c[i]);
+}
+
+BoxFrame frameForBox(const std::vector<glm::dvec2>& c, const RasterBox& box, int width, int height, bool headRight,
+                     double tiltDegrees) {
+  if (tiltDegrees == 0.0) return frameForBox(c, box, width, height, headRight);
+  if (width <= 0 || height <= 0) dataError("frameForBox: an empty mask size");
+  const BoxPlacement p = placementForBox(c, box, headRight, tiltDegrees);
+  if (!p.valid) dataError("frameForBox: degenerate outline or box, or a tilt that does not fit");
+  BoxFrame f;
+  f.frame.photoWidth = width;
+  f.frame.photoHeight = height;
+  f.frame.length = p.length;
+  f.frame.headRight = headRight;
+  f.frame.tiltDegrees = tiltDegrees;
+  f.frame.tail = p.tail - glm::dvec2(0.5);  // raster = photo + 0.5
+  f.heightScale = p.heightScale;
+  return f;
+}
+
+FishModel placeBlendInBox(const std::vector<const CanonicalModel*>& models, std::span<const double> weights,
+                          bool headRight, double tiltDegrees, const RasterBox& box, int width, int height) {
+  std::vector<double> w(weights.size());
+  double sum = 0.0;
+  for (std::size_t i = 0; i < w.size(); ++i)
+    sum += w[i] = std::isfinite(weights[i]) ? std::max(weights[i], 0.0) : 0.0;
+  if (!(sum > 0.0)) dataError("the blend weights are all <= 0: nothing to place");
+  for (double& v : w) v /= sum;
+  std::vector<glm::dvec2> outline;
+  blendBodyOutline(makeBodyBlendBasis(models), w, /*normalise=*/true, outline);
+  const BoxFrame f = frameForBox(outline, box, width, height, headRight, tiltDegrees);
+  FromCanonicalOptions opt;
+  opt.frame = f.frame;
+  opt.heightScale = f.heightScale;
+  return fromCanonical(blend(models, w, /*normalise=*/true), opt);
+}
+
 Mask rasterizeTriangles(const std::vector<glm::dvec2>& tris, int width, int height) {
   Mask m(std::max(0, width), std::max(0, height));
   std::vector<glm::dvec2> t(3);

@@ -182,6 +182,40 @@ struct BoxFrame {
 BoxFrame frameForBox(const std::vector<glm::dvec2>& outline, const RasterBox& box, int width, int height,
                      bool headRight);
 
+// ---- Tilted placement (the joint alignment of the simplex fit) --------------------------------------------------
+// The polygon drawn as fromCanonical draws a model whose frame has tilt `tiltDegrees` (the BodyAxis convention:
+// positive puts the snout lower in the image) and height scale hs: raster = tail + L q, with
+//   q = (x cos t + hs y sin t, x sin t - hs y cos t), x negated when facing left,
+// and hs, L and tail chosen so that the drawn polygon's bounding box is `box` (hs by a fixed-point iteration on the
+// box's aspect ratio, which converges in a few steps for |t| <= 30 degrees). So the map is a similarity of the
+// height-scaled canonical polygon: a saved model (frameForBox with the same tilt) reproduces it exactly. At tilt 0
+// it is placeInBox's map. valid = false for a degenerate polygon or box, |tilt| >= 45, or when no positive hs fits
+// (a box flatter than tan |tilt|: even a line at that tilt is taller than the box).
+struct BoxPlacement {
+  bool valid = false;
+  bool headRight = true;
+  double tiltDegrees = 0.0;
+  double length = 0.0;       // L, raster px per body length
+  double heightScale = 1.0;  // hs
+  glm::dvec2 tail{0.0};      // raster position of canonical (0, 0)
+  glm::dvec2 apply(glm::dvec2 canonical) const;
+};
+BoxPlacement placementForBox(const std::vector<glm::dvec2>& canonical, const RasterBox& box, bool headRight,
+                             double tiltDegrees);
+// placeInBox with a tilt (exactly placeInBox at tilt 0); out is empty when the placement is not valid.
+void placeInBox(const std::vector<glm::dvec2>& canonical, const RasterBox& box, bool headRight, double tiltDegrees,
+                std::vector<glm::dvec2>& out);
+// frameForBox with a tilt: frame.tiltDegrees = tiltDegrees, the rest from placementForBox (DataErr when invalid).
+BoxFrame frameForBox(const std::vector<glm::dvec2>& outline, const RasterBox& box, int width, int height,
+                     bool headRight, double tiltDegrees);
+
+// A fitted blend as a model: the blend of `weights` (non-finite or negative entries clipped to 0, then normalised;
+// all 0: DataErr) placed in a width x height photo so that its body's side-view silhouette fills `box` (raster
+// frame) the way the fit drew it (placeInBox with `tiltDegrees`): fromCanonical with frameForBox's frame and height
+// scale. `fishmodel fit -o` and the editor's "Apply" both use it, so a saved fit renders onto its target.
+FishModel placeBlendInBox(const std::vector<const CanonicalModel*>& models, std::span<const double> weights,
+                          bool headRight, double tiltDegrees, const RasterBox& box, int width, int height);
+
 // CPU rasteriser (the oracle the GPU count is compared with): pixel-centre sampling, even-odd rule (above).
 Mask rasterizePolygon(const std::vector<glm::dvec2>& raster, int width, int height);
 // Union of triangles (flat list, 3 points each, raster frame), each by the same pixel-centre rule: the oracle for a

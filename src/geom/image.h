@@ -43,4 +43,8 @@ struct Mask {
 // Intersection over union of two masks of the same size (1 when both are empty).
 double iou(const Mask& a, const Mask& b);
 
+// `in` resampled to width x height (each >= 0) by 4 x 4 point samples per output pixel, inside when at least half of
+// them are (a box filter with a majority vote; the fit's --size). Same size: a copy; an empty input: all outside.
+Mask resampleMask(const Mask& in, int width, int height);
+
 }  // namespace fish

@@ -381,7 +381,10 @@ BodyBlendBasis checkedBasis(const std::vector<const CanonicalModel*>& models) {
 
 BodyBlendObjective::BodyBlendObjective(const std::vector<const CanonicalModel*>& models, const Mask& target,
                                        CountPath path)
-    : m_basis(checkedBasis(models)), m_evaluator(target, /*modelYUp=*/true, path) {}
+    : m_basis(checkedBasis(models)), m_evaluator(target, /*modelYUp=*/true, path) {
+  const PixelBox& b = m_evaluator.targetBox();
+  m_box = RasterBox{double(b.x0), double(b.y0), double(b.x1), double(b.y1)};
+}
 
 void BodyBlendObjective::triangles(std::span<const double> w) {
   if (w.size() != models())
@@ -389,7 +392,12 @@ void BodyBlendObjective::triangles(std::span<const double> w) {
                                      std::to_string(models()) + " models");
   blendBodyOutline(m_basis, w, /*normalise=*/true, m_outline);
   m_triangles.clear();
-  if (!m_outline.empty()) outlineTriangles(m_outline, m_triangles);
+  if (m_tilt != 0.0 && !m_outline.empty()) {
+    placeInBox(m_outline, m_box, headRight(), m_tilt, m_placed);  // raster frame: drawn with an identity placement
+    if (!m_placed.empty()) outlineTriangles(m_placed, m_triangles);
+  } else if (!m_outline.empty()) {
+    outlineTriangles(m_outline, m_triangles);
+  }
   m_positions.resize(m_triangles.size());
   for (std::size_t i = 0; i < m_triangles.size(); ++i) m_positions[i] = glm::vec2(m_triangles[i]);
   if (m_indices.size() != m_positions.size()) {
@@ -401,11 +409,13 @@ void BodyBlendObjective::triangles(std::span<const double> w) {
 double BodyBlendObjective::operator()(std::span<const double> w) {
   triangles(w);
   // A weight sum of 0 (only the paper's unconstrained descent can get there) has no outline: E = target area.
+  if (m_tilt != 0.0) return static_cast<double>(m_evaluator.error(m_positions, m_indices, Placement{}));
   return static_cast<double>(m_evaluator.error(m_positions, m_indices));
 }
 
 Mask BodyBlendObjective::render(std::span<const double> w) {
   triangles(w);
+  if (m_tilt != 0.0) return m_evaluator.render(m_positions, m_indices, Placement{});
   return m_evaluator.render(m_positions, m_indices);
 }
 
@@ -448,25 +458,96 @@ BodyFitResult fitBodyBlend(const std::vector<const CanonicalModel*>& models, con
   objective.setHeadRight(r.headRight);
   std::int64_t evaluations = 2;
 
-  const Objective f = [&objective](std::span<const double> w) { return objective(w); };
+  const Objective f = [&objective, &evaluations](std::span<const double> w) {
+    ++evaluations;
+    return objective(w);
+  };
+  // Every phase reports through one callback with one running iteration number; errors and evaluationsAt grow with it.
+  int iteration = 0;
+  bool cancelled = false;
+  auto record = [&](double e, std::span<const double> w) {
+    r.errors.push_back(e);
+    r.evaluationsAt.push_back(evaluations);
+    ++iteration;
+    if (options.callback && !options.callback(iteration, e, w)) cancelled = true;
+    return !cancelled;
+  };
+  const IterationCallback phaseCallback = [&](int, double e, std::span<const double> w) { return record(e, w); };
   if (options.iterations == 0) {
     r.weights = uniform;
     r.errors = {std::min(eLeft, eRight)};
-  } else {
-    OptimizeResult o;
-    if (paper) {
-      o = paperGradientDescent(f, uniform, options.eps, options.step,
-                               options.iterations < 0 ? 315 : options.iterations, options.callback);
-    } else {
-      SimplexDescentOptions so;
-      if (options.iterations > 0) so.iterations = options.iterations;
-      o = simplexDescent(f, uniform, so, options.callback);
-    }
+    r.evaluationsAt = {evaluations};
+  } else if (paper) {
+    OptimizeResult o = paperGradientDescent(f, uniform, options.eps, options.step,
+                                            options.iterations < 0 ? 315 : options.iterations, options.callback);
     r.weights = std::move(o.weights);
     r.errors = std::move(o.errors);
     r.iterations = o.iterations;
     r.cancelled = o.cancelled;
-    evaluations += o.evaluations;
+    // 2 N + 1 evaluations per iteration after the first E (see paperGradientDescent).
+    const std::int64_t per = 2 * static_cast<std::int64_t>(models.size()) + 1;
+    for (std::size_t i = 0; i < r.errors.size(); ++i) r.evaluationsAt.push_back(3 + per * static_cast<std::int64_t>(i));
+  } else {
+    SimplexDescentOptions so;
+    if (options.iterations > 0) so.iterations = options.iterations;
+    std::vector<double> w;
+    double e = 0.0;
+    auto weightsPhase = [&](const SimplexDescentOptions& opt, bool first) {
+      OptimizeResult o = simplexDescent(
+          f, first ? uniform : w, opt,
+          [&](int, double ei, std::span<const double> wi) { return record(ei, wi); });
+      if (first) {  // E(w0) opens the error list
+        r.errors.insert(r.errors.begin(), o.errors.front());
+        r.evaluationsAt.insert(r.evaluationsAt.begin(), 3);
+      }
+      if (!o.errors.empty() && (first || o.errors.back() < e)) {
+        w = std::move(o.weights);
+        e = o.errors.back();
+      }
+    };
+    // Tilt pattern search with the weights held: +-step from the current tilt, kept while it improves, then half the
+    // step. One iteration per step size.
+    auto tiltPhase = [&](double firstStep, double lastStep) {
+      for (double step = firstStep; step >= lastStep && !cancelled; step *= 0.5) {
+        for (bool moved = true; moved;) {
+          moved = false;
+          for (const double dir : {1.0, -1.0}) {
+            const double t = objective.tiltDegrees() + dir * step;
+            if (std::abs(t) > kMaxFitTilt) continue;
+            const double keep = objective.tiltDegrees();
+            objective.setTiltDegrees(t);
+            const double et = f(w);
+            if (et < e) {
+              e = et;
+              moved = true;
+              break;
+            }
+            objective.setTiltDegrees(keep);
+          }
+        }
+        record(e, w);
+      }
+    };
+    weightsPhase(so, true);
+    if (options.jointTilt && !cancelled) {
+      // Alternate: tilt with the weights held, then the weights from there with a fine probe, while a round gains.
+      SimplexDescentOptions fine = so;
+      fine.tryVertices = false;
+      fine.initialProbe = 0.02;
+      fine.minProbe = std::min(fine.minProbe, fine.initialProbe);
+      double step = 2.0;
+      for (int round = 0; round < 4 && !cancelled; ++round) {
+        const double before = e;
+        tiltPhase(step, 1.0 / 64.0);
+        if (!cancelled) weightsPhase(fine, false);
+        step = 0.5;
+        if (!(e < before)) break;
+      }
+    }
+    r.weights = std::move(w);
+    r.iterations = iteration;
+    r.cancelled = cancelled;
+    r.tiltDegrees = objective.tiltDegrees();
   }
   r.evaluations = evaluations;
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

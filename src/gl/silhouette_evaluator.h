@@ -148,6 +148,10 @@ class BodyBlendObjective {
   Mask render(std::span<const double> w);        // the silhouette of w at the target's size
   bool headRight() const { return !m_evaluator.mirrorX(); }
   void setHeadRight(bool right) { m_evaluator.setMirrorX(!right); }
+  // Joint alignment: the outline drawn as a model with this frame tilt (fish::placeInBox with a tilt, placed on the
+  // CPU, then drawn with an identity placement); 0 (the default): the evaluator's bounding-box placement.
+  double tiltDegrees() const { return m_tilt; }
+  void setTiltDegrees(double degrees) { m_tilt = degrees; }
   SilhouetteEvaluator& evaluator() { return m_evaluator; }
 
  private:
@@ -155,13 +159,16 @@ class BodyBlendObjective {
 
   BodyBlendBasis m_basis;
   SilhouetteEvaluator m_evaluator;
-  std::vector<glm::dvec2> m_outline, m_triangles;
+  RasterBox m_box;      // the target's bounding box (maskBox), for the tilted placement
+  double m_tilt = 0.0;
+  std::vector<glm::dvec2> m_outline, m_placed, m_triangles;
   std::vector<glm::vec2> m_positions;
   std::vector<std::uint32_t> m_indices;
 };
 
 inline constexpr std::string_view kPaperMethod = "paper";      // fish::paperGradientDescent
 inline constexpr std::string_view kSimplexMethod = "simplex";  // fish::simplexDescent (the default)
+inline constexpr double kMaxFitTilt = 20.0;  // degrees
 
 struct BodyFitOptions {
   std::string method = std::string(kSimplexMethod);
@@ -170,6 +177,11 @@ struct BodyFitOptions {
   int iterations = -1;     // -1: the method's default (paper 315, simplex SimplexDescentOptions::iterations);
                            // 0: no optimisation, the uniform start is the result (the baseline)
   CountPath path = kDefaultCountPath;
+  // Simplex only: also fit the frame tilt (joint 2D alignment; the paper keeps the axis horizontal). The weights are
+  // fitted at tilt 0, then the tilt by a pattern search (steps 2, 1, ... 1/16 degree, |tilt| <= kMaxFitTilt) with the
+  // weights held, then the weights again from there with a fine probe, then the tilt once more with fine steps. Each
+  // phase only accepts strict decreases of E.
+  bool jointTilt = true;
   std::vector<double> start;  // starting weights (finite, >= 0, sum > 0; else DataErr); empty: uniform 1/N
   IterationCallback callback;  // progress / cancel, as for the optimisers
 };
@@ -182,6 +194,10 @@ struct BodyFitResult {
   int iterations = 0;
   bool cancelled = false;
   bool headRight = true;        // facing chosen for the target (the lower E of both at the uniform start)
+  double tiltDegrees = 0.0;     // the fitted frame tilt (0 unless jointTilt found a better one)
+  // evaluationsAt[i]: objective evaluations done when errors[i] was reached (the facing test included), so E can be
+  // plotted against cost.
+  std::vector<std::int64_t> evaluationsAt;
   Mask silhouette;              // the fitted silhouette, target size
   double iou = 0.0;             // of `silhouette` against the target
   double seconds = 0.0;         // optimisation only (no context or model loading)

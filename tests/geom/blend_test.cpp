@@ -283,14 +283,17 @@ TEST(BodyOutlineTest, FrameForBoxPutsTheLoftOnTheProxy) {
   const CanonicalModel& b = fishB();
   const std::vector<const CanonicalModel*> models = {&a, &b};
   const BodyBlendBasis basis = makeBodyBlendBasis(models);
+  for (const double tilt : {0.0, 4.0, -7.5})
   for (const bool headRight : {true, false}) {
     const std::vector<double> w = {0.35, 0.65};
     std::vector<glm::dvec2> o, placed;
     blendBodyOutline(basis, w, true, o);
     const RasterBox box{30, 40, 310, 170};  // stretched: the box is taller than the body's aspect
-    placeInBox(o, box, headRight, placed);
+    placeInBox(o, box, headRight, tilt, placed);
+    ASSERT_FALSE(placed.empty());
     const Mask proxy = rasterizePolygon(placed, 341, 213);
-    const BoxFrame bf = frameForBox(o, box, 341, 213, headRight);
+    const BoxFrame bf = frameForBox(o, box, 341, 213, headRight, tilt);
+    EXPECT_EQ(bf.frame.tiltDegrees, tilt);
     FromCanonicalOptions opt;
     opt.frame = bf.frame;
     opt.heightScale = bf.heightScale;
@@ -301,14 +304,56 @@ TEST(BodyOutlineTest, FrameForBoxPutsTheLoftOnTheProxy) {
     for (const std::uint32_t i : mesh.indices) tris.push_back(worldToPhoto(m, glm::dvec3(mesh.positions[i])) + 0.5);
     const Mask loft = rasterizeTriangles(tris, 341, 213);
     const std::uint64_t diff = xorCount(proxy, loft);
-    std::printf("[ figures  ] proxy vs loft silhouette (%s): %llu of %zu pixels differ, IoU %.5f\n",
-                headRight ? "right" : "left", static_cast<unsigned long long>(diff), proxy.area(), iou(proxy, loft));
+    std::printf("[ figures  ] proxy vs loft silhouette (%s, tilt %g): %llu of %zu pixels differ, IoU %.5f\n",
+                headRight ? "right" : "left", tilt, static_cast<unsigned long long>(diff), proxy.area(),
+                iou(proxy, loft));
     // Budget: the loft's tips come from the outline spline's extremes, the proxy's from its 64 resampled points,
     // and the float mesh: a few boundary pixels in all.
     EXPECT_GE(iou(proxy, loft), 0.99);
     EXPECT_LT(diff, 60u);  // 13 measured
   }
   EXPECT_EQ(codeOf([&] { frameForBox({}, RasterBox{0, 0, 1, 1}, 10, 10, true); }), ExitCode::DataErr);
+}
+
+// The tilted placement: at tilt 0 exactly placeInBox's map; tilted, a similarity of the height-scaled polygon
+// (rotation by the tilt, one scale) whose bounding box is the box, the snout lower for a positive tilt either way.
+TEST(BodyOutlineTest, TiltedPlacementFillsTheBox) {
+  const std::vector<const CanonicalModel*> models = {&fishA(), &fishB()};
+  std::vector<glm::dvec2> o, flat, tilted;
+  blendBodyOutline(makeBodyBlendBasis(models), std::vector<double>{0.5, 0.5}, true, o);
+  const RasterBox box{30, 40, 310, 170};
+  for (const bool headRight : {true, false}) {
+    placeInBox(o, box, headRight, flat);
+    const BoxPlacement p0 = placementForBox(o, box, headRight, 0.0);
+    ASSERT_TRUE(p0.valid);
+    for (std::size_t i = 0; i < o.size(); ++i) {
+      EXPECT_NEAR(p0.apply(o[i]).x, flat[i].x, 1e-9);
+      EXPECT_NEAR(p0.apply(o[i]).y, flat[i].y, 1e-9);
+    }
+    for (const double tilt : {3.0, -12.0, 18.0}) {
+      placeInBox(o, box, headRight, tilt, tilted);
+      ASSERT_EQ(tilted.size(), o.size());
+      glm::dvec2 lo = tilted[0], hi = tilted[0];
+      for (const glm::dvec2 q : tilted) lo = glm::min(lo, q), hi = glm::max(hi, q);
+      EXPECT_NEAR(lo.x, box.x0, 1e-7);
+      EXPECT_NEAR(lo.y, box.y0, 1e-7);
+      EXPECT_NEAR(hi.x, box.x1, 1e-7);
+      EXPECT_NEAR(hi.y, box.y1, 1e-7);
+      // Tail (canonical x = 0) to snout (x = 1) along the axis: its direction is the tilt, mirrored when facing left.
+      const BoxPlacement p = placementForBox(o, box, headRight, tilt);
+      const glm::dvec2 d = p.apply({1.0, 0.0}) - p.apply({0.0, 0.0});
+      EXPECT_NEAR(std::atan2(d.y, headRight ? d.x : -d.x) * 180.0 / 3.14159265358979, tilt, 1e-9);
+      EXPECT_NEAR(glm::length(d), p.length, 1e-9);
+      // A similarity of the height-scaled polygon: distances scale by L exactly.
+      const glm::dvec2 a(o[3].x, o[3].y * p.heightScale), b(o[40].x, o[40].y * p.heightScale);
+      EXPECT_NEAR(glm::distance(p.apply(o[3]), p.apply(o[40])), p.length * glm::distance(a, b), 1e-9);
+    }
+  }
+  EXPECT_FALSE(placementForBox(o, box, true, 50.0).valid);  // beyond the supported range
+  // A box flatter than the tilt allows (tan 25 deg > 130 / 280: even a line at 25 degrees is too tall): no fit.
+  EXPECT_FALSE(placementForBox(o, box, true, 25.0).valid);
+  EXPECT_FALSE(placementForBox(o, RasterBox{5, 5, 5, 9}, true, 3.0).valid);
+  EXPECT_EQ(codeOf([&] { frameForBox(o, box, 341, 213, true, std::nan("")); }), ExitCode::DataErr);
 }
 
 TEST(RasterTest, PixelCentreSampling) {

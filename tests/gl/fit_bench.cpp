@@ -42,20 +42,6 @@ namespace fs = std::filesystem;
 
 constexpr int kTargetW = 341, kTargetH = 213;
 
-Mask resample(const Mask& in, int w, int h) {
-  Mask out(w, h);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      int n = 0;
-      for (int sy = 0; sy < 4; ++sy)
-        for (int sx = 0; sx < 4; ++sx)
-          n += in.at(std::min(in.width - 1, int((x + (sx + 0.5) / 4.0) * in.width / w)),
-                     std::min(in.height - 1, int((y + (sy + 0.5) / 4.0) * in.height / h)));
-      out.set(x, y, n >= 8);
-    }
-  return out;
-}
-
 Project segmentFish(const fs::path& dir) {
   Project project;
   project.photoPath = (dir / "photo.png").string();
@@ -107,7 +93,7 @@ struct Setup {
       const Project project = segmentFish(data / fish);
       models.push_back(toCanonical(buildModel(project, ModelParams{})));
       names.push_back(fish);
-      if (std::string(fish) == "giraffe_cichlid_01") target = resample(project.part(Part::Body).mask, kTargetW, kTargetH);
+      if (std::string(fish) == "giraffe_cichlid_01") target = resampleMask(project.part(Part::Body).mask, kTargetW, kTargetH);
     }
     auto byName = [&](const char* n) {
       for (std::size_t i = 0; i < names.size(); ++i)
@@ -159,7 +145,7 @@ Mask cropToBox(const Mask& m) {
 void BM_Evaluate(benchmark::State& state, CountPath path, int divide = 1) {
   Setup& s = setup();
   const Mask target = divide == 1 ? s.target : divide < 0 ? cropToBox(s.target)
-                                             : resample(s.target, kTargetW / divide, kTargetH / divide);
+                                             : resampleMask(s.target, kTargetW / divide, kTargetH / divide);
   BodyBlendObjective objective(s.pointers(), target, path);
   std::vector<double> w(s.models.size(), 1.0 / double(s.models.size()));
   double e = 0;
@@ -223,46 +209,45 @@ void BM_PaperFit(benchmark::State& state) {
 }
 BENCHMARK(BM_PaperFit)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 
-// Method (b): until it first reaches (a)'s final E (run after BM_PaperFit), and to its own end. Driven directly (as
-// fitBodyBlend does: facing from the uniform start, then simplexDescent) so evaluations are counted exactly at each
-// iteration (the evaluator's counter).
-void BM_SimplexFit(benchmark::State& state) {
+// Method (b) as `fishmodel fit` runs it (fitBodyBlend: facing, weights on the simplex, then the joint tilt): when it
+// first reaches (a)'s final E (run after BM_PaperFit) and its own end, with evaluations counted by
+// BodyFitResult::evaluationsAt.
+void BM_SimplexFit(benchmark::State& state, bool jointTilt) {
   Setup& s = setup();
-  double reachSeconds = -1.0, seconds = 0.0, iou = 0.0;
-  long long reachEvaluations = -1, evaluations = 0;
-  OptimizeResult o;
+  double reachSeconds = -1.0;
+  long long reachEvaluations = -1;
+  BodyFitResult r;
   for (auto _ : state) {
-    BodyBlendObjective objective(s.pointers(), s.target);
-    const std::vector<double> uniform(s.models.size(), 1.0 / double(s.models.size()));
+    BodyFitOptions opt;
+    opt.method = std::string(kSimplexMethod);
+    opt.jointTilt = jointTilt;
     const auto t0 = std::chrono::steady_clock::now();
-    objective.setHeadRight(false);
-    const double left = objective(uniform);
-    objective.setHeadRight(true);
-    objective.setHeadRight(objective(uniform) <= left);
-    const Objective f = [&](std::span<const double> w) { return objective(w); };
-    o = simplexDescent(f, uniform, SimplexDescentOptions{}, [&](int, double e, std::span<const double>) {
-      if (reachSeconds < 0 && s.paperFinalE >= 0 && e <= s.paperFinalE) {
+    opt.callback = [&](int, double e, std::span<const double>) {
+      if (reachSeconds < 0 && s.paperFinalE >= 0 && e <= s.paperFinalE)
         reachSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        reachEvaluations = static_cast<long long>(objective.evaluator().evaluations());
-      }
       return true;
-    });
-    seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    evaluations = static_cast<long long>(objective.evaluator().evaluations());
-    iou = fish::iou(objective.render(o.weights), objective.evaluator().target());
+    };
+    r = fitBodyBlend(s.pointers(), s.target, opt);
   }
-  state.counters["seconds"] = seconds;
-  state.counters["evaluations"] = double(evaluations);
-  state.counters["E_final"] = o.errors.back();
-  state.counters["IoU"] = iou;
+  for (std::size_t i = 0; i < r.errors.size(); ++i)
+    if (s.paperFinalE >= 0 && r.errors[i] <= s.paperFinalE) {
+      reachEvaluations = static_cast<long long>(r.evaluationsAt[i]);
+      break;
+    }
+  state.counters["seconds"] = r.seconds;
+  state.counters["evaluations"] = double(r.evaluations);
+  state.counters["E_final"] = r.errors.back();
+  state.counters["IoU"] = r.iou;
+  state.counters["tilt_deg"] = r.tiltDegrees;
   state.counters["reach_paper_E_s"] = reachSeconds;
   state.counters["reach_paper_E_evals"] = double(reachEvaluations);
-  std::printf("simplex (b): %.3f s, %lld evaluations, %d iterations, E %g -> %g, IoU %.4f; reached the paper's final "
-              "E %g after %.3f s and %lld evaluations (-1: never)\n",
-              seconds, evaluations, o.iterations, o.errors.front(), o.errors.back(), iou, s.paperFinalE,
-              reachSeconds, reachEvaluations);
+  std::printf("simplex (b)%s: %.3f s, %lld evaluations, %d iterations, E %g -> %g, IoU %.4f, tilt %.4f deg; reached "
+              "the paper's final E %g after %.3f s and %lld evaluations (-1: never)\n",
+              jointTilt ? "" : " without tilt", r.seconds, static_cast<long long>(r.evaluations), r.iterations,
+              r.errors.front(), r.errors.back(), r.iou, r.tiltDegrees, s.paperFinalE, reachSeconds, reachEvaluations);
 }
-BENCHMARK(BM_SimplexFit)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+BENCHMARK_CAPTURE(BM_SimplexFit, joint_tilt, true)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+BENCHMARK_CAPTURE(BM_SimplexFit, weights_only, false)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 
 }  // namespace
 BENCHMARK_MAIN();

@@ -170,10 +170,13 @@ TEST_F(SilhouetteEvaluatorTest, BlendedOutlineMatchesGeomRasterizer) {
     BodyBlendObjective objective(ptrs, target, CountPath::Readback);
     const bool headRight = rep % 2 == 0;
     objective.setHeadRight(headRight);
+    const double tilt = rep < 8 ? 0.0 : 2.5 * (rep - 11.5);  // the second half with the fit's joint tilt
+    objective.setTiltDegrees(tilt);
     const std::vector<double> w = {u(rng), u(rng), u(rng) + 0.1};
     std::vector<glm::dvec2> outline, raster;
     blendBodyOutline(basis, w, true, outline);
-    placeInBox(outline, maskBox(target), headRight, raster);
+    placeInBox(outline, maskBox(target), headRight, tilt, raster);
+    ASSERT_FALSE(raster.empty());
     const Mask cpu = rasterizePolygon(raster, target.width, target.height);
     const Mask gpu = objective.render(w);
     std::size_t outside = 0, differing = 0;
@@ -194,6 +197,41 @@ TEST_F(SilhouetteEvaluatorTest, BlendedOutlineMatchesGeomRasterizer) {
       EXPECT_EQ(e, double(xorPixels(gpu, target))) << countPathName(path);
       EXPECT_LE(std::abs(e - cpuE), double(differing)) << countPathName(path);
     }
+  }
+}
+
+// Method (b)'s joint alignment: a target drawn from a known blend at a known tilt (CPU rasterizer) is fitted back,
+// weights and tilt; the same fit with the axis held horizontal ends at a higher E.
+TEST_F(SilhouetteEvaluatorTest, JointTiltRecoversAKnownBlendAndTilt) {
+  const std::vector<CanonicalModel> models = {
+      toCanonical(fish::test::buildSyntheticFish({0.35, 0.6, 0.12, 0.0})),
+      toCanonical(fish::test::buildSyntheticFish({0.25, 0.4, 0.3, 0.2})),
+      toCanonical(fish::test::buildSyntheticFish({0.45, 0.7, 0.08, -0.15}))};
+  const std::vector<const CanonicalModel*> ptrs = {&models[0], &models[1], &models[2]};
+  const std::vector<double> truth = {0.2, 0.5, 0.3};
+  for (const double tilt : {3.0, -5.0}) {
+    SCOPED_TRACE(tilt);
+    std::vector<glm::dvec2> outline, raster;
+    blendBodyOutline(makeBodyBlendBasis(ptrs), truth, true, outline);
+    placeInBox(outline, RasterBox{40, 50, 300, 160}, true, tilt, raster);
+    const Mask target = rasterizePolygon(raster, 341, 213);
+    BodyFitOptions opt;
+    const BodyFitResult r = fitBodyBlend(ptrs, target, opt);
+    ASSERT_EQ(r.errors.size(), r.evaluationsAt.size());
+    EXPECT_EQ(r.evaluationsAt.back(), r.evaluations);
+    for (std::size_t i = 1; i < r.errors.size(); ++i) EXPECT_LE(r.errors[i], r.errors[i - 1]) << i;
+    double l1 = 0.0;
+    for (std::size_t i = 0; i < truth.size(); ++i) l1 += std::abs(r.weights[i] - truth[i]);
+    std::printf("[ figures  ] tilt %g: fitted %.4f deg, L1 %.4f, IoU %.4f, E %g, %lld evaluations\n", tilt,
+                r.tiltDegrees, l1, r.iou, r.errors.back(), static_cast<long long>(r.evaluations));
+    EXPECT_TRUE(r.headRight);
+    EXPECT_NEAR(r.tiltDegrees, tilt, 0.15);
+    EXPECT_LE(l1, 0.05);
+    EXPECT_GE(r.iou, 0.99);
+    opt.jointTilt = false;
+    const BodyFitResult flat = fitBodyBlend(ptrs, target, opt);
+    EXPECT_EQ(flat.tiltDegrees, 0.0);
+    EXPECT_GT(flat.errors.back(), r.errors.back());
   }
 }
 
