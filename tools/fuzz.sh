@@ -29,8 +29,9 @@ bin="$build/tests/fuzz"
 rm -rf "$build/fuzz-seeds"
 "$bin/fuzz_seeds" "$build/fuzz-seeds"
 
-export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:allocator_may_return_null=0}"
-export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
+# Sanitizer reports go to files next to the crash inputs: fish_seg points stderr at /dev/null while OpenCV decodes
+# (src/seg/image_io.cpp, QuietStderr), which would swallow a report from inside a decoder.
+sanitizer_opts() { echo "log_path=$build/fuzz-artifacts/$1/sanitizer"; }
 common=(-rss_limit_mb=2048 -timeout=10 -print_final_stats=1)
 
 declare -A maxlen=([model]=65536 [project]=65536 [photo]=16384 [scribble]=16384)
@@ -43,6 +44,8 @@ for t in "${targets[@]}"; do
   artifacts="$build/fuzz-artifacts/$t/"
   mkdir -p "$build/fuzz-corpus/$t" "$artifacts" "$(dirname "$log")"
   : >"$log"
+  export ASAN_OPTIONS="detect_leaks=1:allocator_may_return_null=0:$(sanitizer_opts "$t")"
+  export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:$(sanitizer_opts "$t")"
 
   regressions=()
   if [[ -d "$root/tests/fuzz/regressions/$t" ]]; then
@@ -57,11 +60,13 @@ for t in "${targets[@]}"; do
     fi
   fi
 
-  before=$(find "$artifacts" -type f | wc -l)
+  touch "$artifacts/.start"
   status=0
   "$exe" "${common[@]}" -max_total_time="$seconds" -max_len="${maxlen[$t]}" -dict="$root/tests/fuzz/dict/${dict[$t]}" \
     -artifact_prefix="$artifacts" "$build/fuzz-corpus/$t" "$build/fuzz-seeds/$t" >>"$log" 2>&1 || status=$?
-  crashes=$(( $(find "$artifacts" -type f | wc -l) - before ))
+  found=$(find "$artifacts" -type f -newer "$artifacts/.start" \( -name 'crash-*' -o -name 'leak-*' -o -name 'timeout-*' \
+    -o -name 'oom-*' \) -printf '  %p\n')
+  crashes=$(grep -c . <<<"$found" || true)
   (( status == 0 && crashes == 0 )) || failed=1
 
   execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | tail -1 | grep -o '[0-9]*$' || true)
@@ -72,7 +77,12 @@ for t in "${targets[@]}"; do
   (( status == 0 )) || line+=" (libFuzzer exit $status; see $log)"
   summary+=("$line")
   echo "$line"
-  if (( crashes )); then find "$artifacts" -type f -newer "$exe" -printf '  %p\n' | tail -5; fi
+  if (( crashes )); then
+    echo "$found"
+    for r in "$artifacts"sanitizer.*; do
+      [[ -f "$r" && "$r" -nt "$artifacts/.start" ]] && { grep -m4 -E 'ERROR|SUMMARY|#[0-9]+ ' "$r" | sed 's/^/    /'; } || true
+    done
+  fi
 done
 
 echo "--- fuzz summary ($seconds s per target)"
