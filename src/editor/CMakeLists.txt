@@ -4,6 +4,7 @@
 # - fish_editor: the ImGui shell on top (panels, canvas, EditorApp, runEditor, the fit job's GL thread) + fish_gl.
 add_library(fish_editor_model STATIC
   autosave_controller.cpp
+  persistence.cpp
   commands.cpp
   document.cpp
   blend_model.cpp

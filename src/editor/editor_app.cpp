@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <exception>
 #include <utility>
 
@@ -26,6 +27,7 @@ namespace {
 
 constexpr float kToolPanelWidth = 330.0f;
 constexpr const char* kQuitTitle = "Unsaved changes";
+constexpr const char* kRecoveryTitle = "Recover unsaved work";
 
 // The glfw backend fills io.KeyMap with GLFW key codes; the headless path uses the same codes, so tests and
 // shortcuts can name keys as GLFW_KEY_* either way.
@@ -169,6 +171,8 @@ std::string EditorApp::windowTitle() const {
 const char* EditorApp::openDialogTitle() const {
   if (m_pathDialog.isOpen()) return PathDialog::title(m_pathDialog.purpose());
   if (m_quitAsk) return kQuitTitle;
+  if (m_persistence && m_persistence->autosave() && !m_persistence->autosave()->recoveryOffered().empty())
+    return kRecoveryTitle;
   return "";
 }
 
@@ -192,10 +196,14 @@ void EditorApp::frame(glm::ivec2 displaySize, float dt) {
   m_sawInput = anyInput(io);
 
   pollJob();
+  if (m_persistence) {
+    if (std::string err = m_persistence->tick(m_document); !err.empty()) setMessage(std::move(err), true);
+  }
   handleShortcuts();
   drawLayout(glm::vec2(io.DisplaySize.x, io.DisplaySize.y));
   dispatchPathDialog();
   drawQuitConfirm();
+  drawRecoveryDialog();
   ImGui::Render();
 
   glBindFramebuffer(GL_DRAW_FRAMEBUFFER, static_cast<GLuint>(target));
@@ -397,6 +405,128 @@ void EditorApp::drawQuitConfirm() {
   ImGui::EndPopup();
 }
 
+// --- persistence
+
+void EditorApp::enablePersistence(std::unique_ptr<Persistence> p) {
+  m_persistence = std::move(p);
+  if (!m_persistence) return;
+  const io::Settings& s = m_persistence->settings();
+  m_document.settings.brushRadius = std::clamp(s.brushRadius, kMinBrushRadius, kMaxBrushRadius);
+  m_document.settings.overlayOpacity = std::clamp(s.overlayOpacity, 0.0f, 1.0f);
+  for (std::string& m : m_persistence->takeMessages()) setMessage(std::move(m), true);
+}
+
+void EditorApp::noteFile(const fs::path& path) {
+  if (!m_persistence) return;
+  if (std::string err = m_persistence->noteFile(path); !err.empty()) setMessage(std::move(err), true);
+}
+
+void EditorApp::noteSaved() {
+  if (m_persistence) m_persistence->onSaved(m_document);
+}
+
+bool EditorApp::recoverAutosave(std::size_t index) {
+  AutosaveController* a = m_persistence ? m_persistence->autosave() : nullptr;
+  if (a == nullptr || index >= a->recoveryOffered().size() || busy()) return false;
+  const io::Recoverable r = a->recoveryOffered()[index];  // a copy: recover() changes the list
+  try {
+    io::RecoveredDocument d = a->recover(r);
+    const bool hasModel = d.model.has_value();
+    m_modelView.end();
+    m_document.execute(std::make_unique<ReplaceProjectCommand>(recoveredState(std::move(d)), "Recover autosave"));
+    a->dismissOffered();  // one document at a time: the others stay on disk for the next start
+    if (hasModel) {
+      m_document.settings.currentSection = static_cast<int>(m_document.model()->sections.size()) / 2;
+      setStage(Stage::Model);
+    }
+    m_canvas.requestFit();
+    setMessage("Recovered " + (r.meta.displayName.empty() ? r.session : r.meta.displayName) +
+                   " (unsaved: save it to keep it)",
+               false);
+    return true;
+  } catch (const std::exception& e) {
+    reportError(e);
+    return false;
+  }
+}
+
+bool EditorApp::discardAutosave(std::size_t index) {
+  AutosaveController* a = m_persistence ? m_persistence->autosave() : nullptr;
+  if (a == nullptr || index >= a->recoveryOffered().size()) return false;
+  const io::Recoverable r = a->recoveryOffered()[index];
+  try {
+    a->discardOffered(r);
+    setMessage("Discarded the autosave of " + (r.meta.displayName.empty() ? r.session : r.meta.displayName), false);
+    return true;
+  } catch (const std::exception& e) {
+    reportError(e);
+    return false;
+  }
+}
+
+void EditorApp::dismissRecovery() {
+  if (m_persistence && m_persistence->autosave()) m_persistence->autosave()->dismissOffered();
+}
+
+void EditorApp::cleanExit() {
+  if (!m_persistence) return;
+  m_persistence->settings().brushRadius = m_document.settings.brushRadius;
+  m_persistence->settings().overlayOpacity = m_document.settings.overlayOpacity;
+  m_persistence->onCleanExit();
+}
+
+void EditorApp::drawRecoveryDialog() {
+  AutosaveController* a = m_persistence ? m_persistence->autosave() : nullptr;
+  if (a == nullptr || a->recoveryOffered().empty() || m_quitAsk || m_pathDialog.isOpen()) return;
+  if (!ImGui::IsPopupOpen(kRecoveryTitle)) ImGui::OpenPopup(kRecoveryTitle);
+  const ImGuiViewport* vp = ImGui::GetMainViewport();
+  ImGui::SetNextWindowPos(ImVec2(vp->WorkPos.x + vp->WorkSize.x * 0.5f, vp->WorkPos.y + vp->WorkSize.y * 0.5f),
+                          ImGuiCond_Appearing, ImVec2(0.5f, 0.5f));
+  if (!ImGui::BeginPopupModal(kRecoveryTitle, nullptr,
+                              ImGuiWindowFlags_AlwaysAutoResize | ImGuiWindowFlags_NoSavedSettings))
+    return;
+  ImGui::TextUnformatted("fishmodel did not exit cleanly last time. Unsaved work was autosaved:");
+  ImGui::Separator();
+  std::optional<std::size_t> recover, discard;
+  const auto& offers = a->recoveryOffered();
+  for (std::size_t i = 0; i < offers.size(); ++i) {
+    const io::Recoverable& r = offers[i];
+    ImGui::PushID(static_cast<int>(i));
+    char when[64] = "?";
+    const std::time_t t = static_cast<std::time_t>(r.savedAtUnix);
+    if (std::tm tm{}; localtime_r(&t, &tm) != nullptr) std::strftime(when, sizeof when, "%Y-%m-%d %H:%M:%S", &tm);
+    ImGui::Text("%s  (saved %s%s)", r.meta.displayName.empty() ? r.session.c_str() : r.meta.displayName.c_str(), when,
+                r.hasModel ? ", with a 3D model" : "");
+    if (!r.meta.projectPath.empty()) ImGui::TextDisabled("project: %s", r.meta.projectPath.string().c_str());
+    if (!r.error.empty()) {
+      ImGui::TextColored(ImVec4(1.0f, 0.45f, 0.4f, 1.0f), "cannot be recovered: %s", r.error.c_str());
+    } else if (ImGui::Button("Recover")) {
+      recover = i;
+    }
+    if (r.error.empty()) ImGui::SameLine();
+    if (ImGui::Button("Discard")) discard = i;
+    ImGui::PopID();
+    ImGui::Separator();
+  }
+  bool later = ImGui::Button("Later") || ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_Escape), false);
+  ImGui::SameLine();
+  ImGui::TextDisabled("(Enter recovers the newest; Later keeps them for the next start)");
+  if (!recover && !discard && !later && ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_Enter), false))
+    for (std::size_t i = 0; i < offers.size(); ++i)
+      if (offers[i].error.empty()) {
+        recover = i;
+        break;
+      }
+  if (recover)
+    recoverAutosave(*recover);
+  else if (discard)
+    discardAutosave(*discard);
+  else if (later)
+    dismissRecovery();
+  if (a->recoveryOffered().empty()) ImGui::CloseCurrentPopup();
+  ImGui::EndPopup();
+}
+
 // --- actions
 
 bool EditorApp::openFile(const fs::path& path) {
@@ -408,6 +538,7 @@ bool EditorApp::openPhoto(const fs::path& path) {
   if (busy()) return false;
   try {
     m_document.openPhotoFile(path);
+    noteFile(path);
     const Image& p = m_document.project().photo;
     setMessage("Opened " + io::displayPath(path) + " (" + std::to_string(p.width) + "x" + std::to_string(p.height) +
                    ")",
@@ -424,6 +555,7 @@ bool EditorApp::openProject(const fs::path& path) {
   if (busy()) return false;
   try {
     m_document.openProjectFile(path);
+    noteFile(path);
     setMessage("Opened project " + io::displayPath(path), false);
     m_canvas.requestFit();
     return true;
@@ -436,6 +568,8 @@ bool EditorApp::openProject(const fs::path& path) {
 bool EditorApp::saveProject(const fs::path& path) {
   try {
     m_document.saveProjectFile(path);
+    noteSaved();
+    noteFile(path);
     setMessage("Saved " + io::displayPath(path), false);
     return true;
   } catch (const std::exception& e) {
@@ -607,6 +741,7 @@ bool EditorApp::openModel(const fs::path& path) {
   try {
     m_modelView.end();
     m_document.openModelFile(path);
+    noteFile(path);
     setMessage("Opened model " + io::displayPath(path), false);
     m_document.settings.currentSection = static_cast<int>(m_document.model()->sections.size()) / 2;
     setStage(Stage::Model);
@@ -622,6 +757,8 @@ bool EditorApp::openModel(const fs::path& path) {
 bool EditorApp::saveModel(const fs::path& path) {
   try {
     m_document.saveModelFile(path);
+    noteSaved();
+    noteFile(path);
     setMessage("Saved model " + io::displayPath(path), false);
     return true;
   } catch (const std::exception& e) {

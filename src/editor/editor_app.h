@@ -22,6 +22,7 @@
 #include "editor/model_panels.h"
 #include "editor/panels.h"
 #include "editor/path_dialog.h"
+#include "editor/persistence.h"
 #include "editor/segmentation_job.h"
 #include "gl/canvas_renderer.h"
 
@@ -95,6 +96,21 @@ class EditorApp {
   bool quitConfirmed() const { return m_quitConfirmed; }
   void fitToWindow() { m_canvas.requestFit(); }
 
+  // --- settings, autosave and crash recovery (off until enabled; runEditor enables it with the user's folders)
+  // Takes over `p`: its settings apply (brush radius, overlay opacity), its start-up messages go to the status bar,
+  // autosave runs every frame, and while it offers autosaves of crashed sessions the "Recover unsaved work" modal
+  // is shown.
+  void enablePersistence(std::unique_ptr<Persistence> p);
+  Persistence* persistence() { return m_persistence.get(); }
+  // The modal's actions, by index into persistence()->autosave()->recoveryOffered() (newest first). Recover puts the
+  // autosaved project (and model) into the document as one undoable step; the document stays modified.
+  bool recoverAutosave(std::size_t index);
+  bool discardAutosave(std::size_t index);
+  void dismissRecovery();  // "Later": offered again next start
+  // A confirmed quit (the desktop loop calls it when quitConfirmed()): the autosave is removed and the settings are
+  // written. Without it (a crash, a kill) the autosave stays for the next start.
+  void cleanExit();
+
   // Opens the path dialog (File menu items and their shortcuts).
   void showPathDialog(PathDialog::Purpose purpose);
 
@@ -128,6 +144,9 @@ class EditorApp {
   void pollJob();
   void reportError(const std::exception& e);
   void drawQuitConfirm();
+  void drawRecoveryDialog();
+  void noteFile(const std::filesystem::path& path);  // recent files (with persistence)
+  void noteSaved();
   void dispatchPathDialog();
   static void onGlfwKey(GLFWwindow* window, int key, int scancode, int action, int mods);
   void flushDeferredKeyReleases();
@@ -153,6 +172,7 @@ class EditorApp {
   FitPanel m_fitPanel;
   StatusBar m_status;
   PathDialog m_pathDialog;
+  std::unique_ptr<Persistence> m_persistence;
 
   std::string m_message;
   bool m_messageIsError = false;

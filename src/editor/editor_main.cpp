@@ -15,6 +15,8 @@
 #include "geom/error.h"
 #include "gl/context.h"
 #include "io/atomic_file.h"
+#include "io/autosave.h"
+#include "io/settings_file.h"
 #include "io/file_util.h"
 #include "io/project_file.h"
 
@@ -63,6 +65,26 @@ std::string automationState(const EditorApp& app) {
   return buf;
 }
 
+// The user's settings file and autosave folder (XDG). FISHMODEL_AUTOSAVE_SECONDS overrides the settings' interval
+// (tests: a crash test need not wait a minute). A missing HOME turns both off with a status-bar message.
+std::unique_ptr<Persistence> makeUserPersistence() {
+  fs::path settings, state;
+  std::string problem;
+  try {
+    settings = io::defaultSettingsPath();
+  } catch (const std::exception& e) {
+    problem = e.what();
+  }
+  try {
+    state = io::AutosaveStore::defaultFolder();
+  } catch (const std::exception& e) {
+    problem = e.what();
+  }
+  std::optional<std::chrono::seconds> interval;
+  if (const std::optional<long> s = envLong("FISHMODEL_AUTOSAVE_SECONDS")) interval = std::chrono::seconds(*s);
+  return std::make_unique<Persistence>(state, settings, interval, problem);
+}
+
 }  // namespace
 
 int runEditor(const std::optional<fs::path>& input) {
@@ -81,6 +103,7 @@ int runEditor(const std::optional<fs::path>& input) {
     gl::GlfwWindow window(1280, 800, "fishmodel");
     EditorApp app(Document{}, window.handle());
     if (saveOnExit != nullptr) app.setConfirmQuit(false);
+    app.enablePersistence(makeUserPersistence());
     if (input) app.openFile(*input);  // a failure shows in the status bar; the editor still opens
 
     std::string title, lastState;
@@ -112,7 +135,10 @@ int runEditor(const std::optional<fs::path>& input) {
           lastState = std::move(s);
         }
       }
-      if (app.quitConfirmed()) break;
+      if (app.quitConfirmed()) {
+        app.cleanExit();  // the autosave goes, the settings are written
+        break;
+      }
       if (exitAfterFrames && app.frameCount() >= static_cast<std::uint64_t>(*exitAfterFrames)) break;
       if (hot) {
         const double spare = kMinFrameSeconds - (glfwGetTime() - now);

@@ -27,3 +27,5 @@ target_compile_definitions(editor_bench PRIVATE FISH_SOURCE_DIR="${PROJECT_SOURC
 fish_add_gtest(editor_blend_document_test SOURCES blend_document_test.cpp LIBS fish_editor_model fish_io fish_geom
                LABELS editor)
 fish_add_gtest(blend_stage_test SOURCES blend_stage_test.cpp LIBS fish_editor fish_seg fish_io fish_gl LABELS gl)
+# Crash recovery through EditorApp: autosave in a forked child, SIGKILL, the next start offers it (label gl).
+fish_add_gtest(editor_recovery_test SOURCES recovery_test.cpp LIBS fish_editor fish_seg fish_io fish_gl LABELS gl)

@@ -102,6 +102,11 @@ class Child {
     }
   }
   bool started() const { return m_pid > 0; }
+  void kill(int signal) {
+    if (m_pid <= 0) return;
+    ::kill(m_pid, signal);
+    wait(10s);
+  }
   // Waits up to `timeout` for the child to exit; true when it did (status()).
   bool wait(std::chrono::milliseconds timeout) {
     const auto end = std::chrono::steady_clock::now() + timeout;
@@ -156,6 +161,7 @@ struct EditorState {
   float zoom = 0;
   int photoW = 0, photoH = 0, strokes = -1;
   bool modelStage = false, hasModel = false;
+  std::string dialog;  // title of the open modal, "" when none
   glm::vec2 toWindow(glm::vec2 photo) const { return canvasMin + offset + photo * zoom; }
 };
 
@@ -198,6 +204,10 @@ std::optional<EditorState> readState(const fs::path& p) {
   st.strokes = static_cast<int>(strokes[0]);
   st.modelStage = s.find("\"stage\":\"model\"") != std::string::npos;
   st.hasModel = s.find("\"model\":true") != std::string::npos;
+  if (std::size_t i = s.find("\"dialog\":\""); i != std::string::npos) {
+    i += 10;
+    st.dialog = s.substr(i, s.find('"', i) - i);
+  }
   return st;
 }
 
@@ -254,6 +264,21 @@ double photoCorrelation(const Image& photo, const Image& shot, const EditorState
   return (va > 0 && vb > 0) ? cov / std::sqrt(va * vb) : 0.0;
 }
 
+// A left-button drag with xdotool from photo point a to b (10 steps) in window `wid`; the shell's exit code.
+int dragStroke(const std::string& display, const std::string& wid, const EditorState& st, glm::vec2 a, glm::vec2 b) {
+  std::string drag = "DISPLAY=" + display + " xdotool";
+  const glm::vec2 wa = st.toWindow(a);
+  drag += " mousemove --window " + wid + " " + std::to_string(int(wa.x)) + " " + std::to_string(int(wa.y)) +
+          " sleep 0.3 mousedown 1 sleep 0.3";
+  for (int i = 1; i <= 10; ++i) {
+    const glm::vec2 w = st.toWindow(a + (b - a) * (i / 10.0f));
+    drag += " mousemove --window " + wid + " " + std::to_string(int(w.x)) + " " + std::to_string(int(w.y)) +
+            " sleep 0.05";
+  }
+  drag += " sleep 0.3 mouseup 1";
+  return shell(drag).second;
+}
+
 bool isStrokeRed(const std::uint8_t* c) { return c[0] > 170 && c[1] < 100 && c[2] < 100; }
 
 // One X server per suite: our own Xvfb, so the test neither needs nor disturbs a desktop; an existing DISPLAY is
@@ -264,6 +289,9 @@ class EditorWindow : public ::testing::Test {
     s_dir = fs::path(FISH_BINARY_DIR) / ("test_tmp_" + std::to_string(::getpid())) / "editor_window";
     fs::remove_all(s_dir);
     fs::create_directories(s_dir);
+    // The editors started here keep their settings, autosaves and database in the suite's folder, not the user's.
+    for (const char* v : {"XDG_STATE_HOME", "XDG_CONFIG_HOME", "XDG_DATA_HOME"})
+      ::setenv(v, (s_dir / "xdg" / v).c_str(), 1);
     if (haveTool("Xvfb")) {
       s_xvfb = std::make_unique<Xvfb>();
       if (s_xvfb->start(s_dir / "xvfb.log"))
@@ -327,17 +355,7 @@ TEST_F(EditorWindow, ShowsThePhotoAndAnXdotoolDragAddsAStroke) {
 
   // 2. An xdotool drag across the fish's body.
   const glm::vec2 a{150.0f, 128.0f}, b{350.0f, 120.0f};
-  std::string drag = env + "xdotool";
-  const glm::vec2 wa = st0->toWindow(a);
-  drag += " mousemove --window " + wid + " " + std::to_string(int(wa.x)) + " " + std::to_string(int(wa.y)) +
-          " sleep 0.3 mousedown 1 sleep 0.3";
-  for (int i = 1; i <= 10; ++i) {
-    const glm::vec2 w = st0->toWindow(a + (b - a) * (i / 10.0f));
-    drag += " mousemove --window " + wid + " " + std::to_string(int(w.x)) + " " + std::to_string(int(w.y)) +
-            " sleep 0.05";
-  }
-  drag += " sleep 0.3 mouseup 1";
-  ASSERT_EQ(shell(drag).second, 0);
+  ASSERT_EQ(dragStroke(display, wid, *st0, a, b), 0);
   const std::optional<EditorState> st1 = waitState(state, [](const EditorState& s) { return s.strokes == 1; }, 20s);
   ASSERT_TRUE(st1) << "no stroke was added by the drag";
   // Move the pointer away (no brush outline over the stroke), let it redraw, then look for red along the drag.
@@ -367,6 +385,62 @@ TEST_F(EditorWindow, ShowsThePhotoAndAnXdotoolDragAddsAStroke) {
   EXPECT_LT(glm::distance(s.points.front(), a), tol);
   EXPECT_LT(glm::distance(s.points.back(), b), tol);
   EXPECT_GE(s.points.size(), 5u);
+}
+
+// Autosave and crash recovery in the real editor: paint a stroke, wait for the autosave (1 s interval), SIGKILL the
+// editor, start it again: it opens "Recover unsaved work", Enter recovers the stroke.
+TEST_F(EditorWindow, AfterSigkillTheNextStartRecoversTheAutosavedStroke) {
+  const fs::path dir = s_dir / "crash";
+  fs::create_directories(dir);
+  const fs::path state = dir / "state.json", sessions = s_dir / "xdg" / "XDG_STATE_HOME" / "fishmodel" / "sessions";
+  const std::string env = "DISPLAY=" + s_display + " ";
+  auto findWindow = [&]() {
+    return shell(env + "timeout 60 xdotool search --sync --onlyvisible --name '^fishmodel' | head -n 1").first;
+  };
+  auto manifests = [&]() {
+    int n = 0;
+    std::error_code ec;
+    if (fs::exists(sessions, ec))
+      for (const auto& d : fs::directory_iterator(sessions, ec)) n += fs::exists(d.path() / "manifest.json");
+    return n;
+  };
+  const int before = manifests();
+  {
+    Child app({FISHMODEL_EXE, "edit", (kSample / "photo.png").string()},
+              {"DISPLAY=" + s_display, "FISHMODEL_TEST_STATE=" + state.string(), "FISHMODEL_AUTOSAVE_SECONDS=1"},
+              dir / "first.log");
+    ASSERT_TRUE(app.started());
+    const std::string wid = findWindow();
+    ASSERT_FALSE(wid.empty());
+    const std::optional<EditorState> st0 =
+        waitState(state, [](const EditorState& s) { return s.photoW == 566 && s.zoom > 0; }, 60s);
+    ASSERT_TRUE(st0);
+    ASSERT_EQ(dragStroke(s_display, wid, *st0, {150.0f, 128.0f}, {350.0f, 120.0f}), 0);
+    ASSERT_TRUE(waitState(state, [](const EditorState& s) { return s.strokes == 1; }, 20s));
+    const auto end = std::chrono::steady_clock::now() + 30s;
+    while (manifests() == before && std::chrono::steady_clock::now() < end) std::this_thread::sleep_for(100ms);
+    ASSERT_GT(manifests(), before) << "no autosave appeared under " << sessions;
+    std::this_thread::sleep_for(300ms);
+    app.kill(SIGKILL);
+  }
+  fs::remove(state);
+  Child again({FISHMODEL_EXE}, {"DISPLAY=" + s_display, "FISHMODEL_TEST_STATE=" + state.string(),
+                                "FISHMODEL_TEST_SAVE_ON_EXIT=" + (dir / "recovered.fishproj").string()},
+              dir / "second.log");
+  ASSERT_TRUE(again.started());
+  const std::string wid = findWindow();
+  ASSERT_FALSE(wid.empty());
+  const std::optional<EditorState> offered =
+      waitState(state, [](const EditorState& s) { return s.dialog == "Recover unsaved work"; }, 60s);
+  ASSERT_TRUE(offered) << "the second start did not offer the autosave; log: " << (dir / "second.log");
+  shell(env + "xdotool key --window " + wid + " Return");
+  const std::optional<EditorState> recovered = waitState(
+      state, [](const EditorState& s) { return s.dialog.empty() && s.strokes == 1 && s.photoW == 566; }, 30s);
+  ASSERT_TRUE(recovered) << "Enter did not recover the stroke";
+  shell(env + "xdotool key --clearmodifiers ctrl+q");
+  ASSERT_TRUE(again.wait(30s));
+  EXPECT_EQ(again.status(), 0);
+  EXPECT_EQ(io::loadProject(dir / "recovered.fishproj").part(Part::Body).strokes.size(), 1u);
 }
 
 TEST_F(EditorWindow, MissingInputExits66WithoutAWindow) {
