@@ -19,6 +19,7 @@ for t in "${targets[@]}"; do
   case "$t" in model|project|photo|scribble) ;; *) echo "$0: unknown target $t" >&2; exit 64 ;; esac
 done
 
+"$root/tools/setup.sh" --fuzz
 launcher=()
 command -v ccache >/dev/null && launcher=(-DCMAKE_C_COMPILER_LAUNCHER=ccache -DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 CC=clang CXX=clang++ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFISH_FUZZ=ON \
