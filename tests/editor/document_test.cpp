@@ -15,8 +15,10 @@
 #include "geom/error.h"
 #include "geom/model_builder.h"
 #include "geom/section_edit.h"
+#include "io/model_file.h"
 #include "io/project_file.h"
 #include "seg/image_io.h"
+#include "support/test_support.h"
 
 namespace fish::editor {
 namespace {
@@ -632,6 +634,73 @@ TEST(ModelCommands, SaveThenOpenModelIsEditable) {
   ASSERT_TRUE(e.undo());
   EXPECT_FALSE(e.hasModel());
   EXPECT_FALSE(e.hasPhoto());
+}
+
+}  // namespace
+}  // namespace fish::editor
+
+namespace fish::editor {
+namespace {
+
+// The saved files, byte for byte: the project as Save writes it (io::serializeProject) and the model as Save model
+// writes it (io::saveModel), or "" without a model.
+std::pair<std::string, std::string> savedBytes(const Document& d, const fs::path& dir) {
+  std::string model;
+  if (d.hasModel()) {
+    const fs::path glb = dir / "state.glb";
+    io::saveModel(*d.model(), glb);
+    model = fish::test::slurp(glb);
+  }
+  return {io::serializeProject(d.project()), model};
+}
+
+// Every kind of edit (strokes, imported marks, iterations, a segmentation, the model build, parameters, section
+// drags, fin placement, a replaced model), then all undone and all redone: each step's saved files are byte-identical
+// to what they were when that step was first reached, and so is the final document's.
+TEST(Document, UndoAllRedoAllGivesByteIdenticalSavedFiles) {
+  const fs::path dir = tempDir("undo_bytes");
+  Document d;
+  newFishDocument(d);
+  const std::size_t base = d.undoCount();
+  std::vector<std::pair<std::string, std::string>> saved{savedBytes(d, dir)};
+  auto snap = [&] { saved.push_back(savedBytes(d, dir)); };
+  d.addStroke(Part::Body, line(StrokeKind::Foreground, {100, 120}, {300, 130}, 4.0f));
+  snap();
+  d.addStroke(Part::Dorsal, line(StrokeKind::Background, {5, 5}, {560, 5}, 3.0f));
+  snap();
+  d.setIterations(9);
+  snap();
+  d.buildModel();
+  snap();
+  ModelParams p = d.modelParams();
+  p.sections = 24;
+  d.setModelParams(p, "Sections");
+  snap();
+  d.moveSectionPoint(12, 2, d.model()->sections[12].shape.control[2] + glm::dvec2(1.5, -2.0), true, 2);
+  snap();
+  d.setFinSettings(0, FinSettings{2.0, 1.0, 15.0, -4.0});
+  snap();
+  FishModel other = *d.model();
+  other.params.depthScale = 0.8;
+  d.setModel(other, "Apply blend");
+  snap();
+  d.clearMarks(Part::Dorsal);
+  snap();
+
+  const std::size_t n = saved.size() - 1;
+  for (std::size_t i = n; i-- > 0;) {
+    ASSERT_TRUE(d.undo());
+    ASSERT_EQ(savedBytes(d, dir), saved[i]) << "after undo to state " << i;
+  }
+  EXPECT_EQ(d.undoCount(), base);
+  for (std::size_t i = 1; i <= n; ++i) {
+    ASSERT_TRUE(d.redo());
+    ASSERT_EQ(savedBytes(d, dir), saved[i]) << "after redo to state " << i;
+  }
+  EXPECT_FALSE(d.canRedo());
+  // And through the real Save: the file equals the bytes recorded at the last step.
+  d.saveProjectFile(dir / "final.fishproj");
+  EXPECT_EQ(fish::test::slurp(dir / "final.fishproj"), saved.back().first);
 }
 
 }  // namespace
