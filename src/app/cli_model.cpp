@@ -30,7 +30,7 @@ namespace fs = std::filesystem;
 
 const char* const k_buildUsage =
     "usage: fishmodel build PHOTO --part NAME=SCRIBBLE.png [--part NAME=SCRIBBLE.png ...] -o MODEL.glb\n"
-    "                       [--sections K] [--section-points M] [--spline-points N] [--fin-spline-points N]\n"
+    "                       [--sections K] [--section-points M] [--spline-points N] [--fin-spline-points [KIND=]N]\n"
     "                       [--section-samples S] [--iterations N]\n"
     "\n"
     "Segments the parts as `fishmodel segment` does (same --part rules), then builds the 3D model: least-squares\n"
@@ -43,6 +43,8 @@ const char* const k_buildUsage =
     "  --section-points M      control points per cross-section spline, 4..64 (default 8)\n"
     "  --spline-points N       control points of the body outline spline, 8..256 (default 32)\n"
     "  --fin-spline-points N   control points of each fin outline spline, 6..128 (default 16)\n"
+    "  --fin-spline-points KIND=N  the same for one fin kind only (dorsal, adipose, caudal, anal, pelvic,\n"
+    "                          pectoral; repeatable); other kinds keep the value above\n"
     "  --section-samples S     samples per cross-section in the loft, 8..256 (default 32)\n"
     "  --iterations N          GrabCut iterations per part, 1..100 (default 5)\n"
     "\n"
@@ -124,7 +126,15 @@ BuildArgs parseBuild(std::span<const std::string_view> args) {
     } else if (arg == "--spline-points") {
       a.params.bodySplinePoints = intOption(arg, value());
     } else if (arg == "--fin-spline-points") {
-      a.params.finSplinePoints = intOption(arg, value());
+      const std::string_view v = value();
+      if (const std::size_t eq = v.find('='); eq != std::string_view::npos) {
+        const std::optional<Part> kind = parsePart(v.substr(0, eq));
+        if (!kind || *kind == Part::Body)
+          usage("--fin-spline-points KIND=N: '" + std::string(v.substr(0, eq)) + "' is not a fin kind");
+        a.params.finKindSplinePoints[static_cast<std::size_t>(partIndex(*kind))] = intOption(arg, v.substr(eq + 1));
+      } else {
+        a.params.finSplinePoints = intOption(arg, v);
+      }
     } else if (arg == "--section-samples") {
       a.params.sectionSamples = intOption(arg, value());
     } else if (!parseSegmentationArg(args, i, a.input)) {

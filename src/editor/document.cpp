@@ -178,7 +178,8 @@ bool Document::setModelParams(const ModelParams& params, std::string label) {
   std::optional<FishModel> m = model();
   if (m) {
     const ModelParams& old = m->params;
-    if (params.bodySplinePoints != old.bodySplinePoints || params.finSplinePoints != old.finSplinePoints) {
+    if (params.bodySplinePoints != old.bodySplinePoints || params.finSplinePoints != old.finSplinePoints ||
+        params.finKindSplinePoints != old.finKindSplinePoints) {
       // The outlines are refitted from the contours, which only the project has.
       const std::vector<FinModel> oldFins = m->fins;
       m = fish::buildModel(project(), params);

@@ -340,6 +340,14 @@ void ModelPanel::drawFins(EditorApp& app) {
         mv.end();
         app.setFinSettings(i, next);  // one command per slider drag
       }
+      // This kind's own spline N (0 = the "Fin spline N" above); refits the outline from the contour.
+      ModelParams params = doc.modelParams();
+      int& kindN = params.finKindSplinePoints[static_cast<std::size_t>(partIndex(fin.kind))];
+      double nv = 0.0;
+      if (heldSlider("Spline N (0: all fins)", kindN, 0, 64, kindN == 0 ? "default" : "%d", nv, true)) {
+        kindN = static_cast<int>(nv) < 6 ? (static_cast<int>(nv) < 3 ? 0 : 6) : static_cast<int>(nv);
+        app.setModelParams(params, name + " spline points");
+      }
       m_rectPrefix.clear();
       ImGui::TreePop();
     }

@@ -37,11 +37,18 @@ struct ModelParams {
   int sectionSamples = 32;  // S: samples per cross-section in the loft, 8..256
   int bodySplinePoints = 32;  // N for the body outline spline, 8..256
   int finSplinePoints = 16;   // N for fin outline splines, 6..128 (a small fin contour gets fewer: points / 3)
+  // N per fin kind, indexed by partIndex (the body's slot is unused and must be 0): 6..128, or 0 for finSplinePoints.
+  std::array<int, kPartCount> finKindSplinePoints{};
   double depthRatio = 0.5;    // b = depthRatio * a (paper: one half), 0.01..4
   double depthScale = 1.0;    // global body-width scale applied on top of the sections, 0.05..4
   std::optional<bool> headRight;      // user override of the detected head direction
   std::optional<double> tiltDegrees;  // user override of the detected axis tilt (degrees, see BodyAxis), -45..45
   bool operator==(const ModelParams&) const = default;
+  // The N asked for fins of `kind`: its own setting, else finSplinePoints.
+  int finSplinePointsFor(Part kind) const {
+    const int n = finKindSplinePoints[static_cast<std::size_t>(partIndex(kind))];
+    return n > 0 ? n : finSplinePoints;
+  }
 };
 
 struct BodyAxis {

@@ -409,6 +409,12 @@ void checkParams(const ModelParams& p) {
     bad("body spline points (N) must be 8..256, got " + std::to_string(p.bodySplinePoints));
   if (p.finSplinePoints < 6 || p.finSplinePoints > 128)
     bad("fin spline points must be 6..128, got " + std::to_string(p.finSplinePoints));
+  for (Part k : kAllParts) {
+    const int n = p.finKindSplinePoints[static_cast<std::size_t>(partIndex(k))];
+    if (k == Part::Body ? n != 0 : (n != 0 && (n < 6 || n > 128)))
+      bad(std::string(partName(k)) + " spline points must be " + (k == Part::Body ? "0 (the body uses N)" : "0 or 6..128") +
+          ", got " + std::to_string(n));
+  }
   if (!(p.depthRatio >= 0.01 && p.depthRatio <= 4.0)) bad("depth ratio must be 0.01..4");
   if (!(p.depthScale >= 0.05 && p.depthScale <= 4.0)) bad("depth scale must be 0.05..4");
   if (p.tiltDegrees && !(*p.tiltDegrees >= -45.0 && *p.tiltDegrees <= 45.0)) bad("tilt must be -45..45 degrees");
@@ -605,7 +611,7 @@ FishModel buildModel(const Project& project, const ModelParams& params) {
       dataError(std::string(partName(p)) + " mask is not the size of the body mask");
     checkContour(ps.contour, p, m.photoWidth, m.photoHeight);
     // A small fin gets fewer control points than asked for: about 3 contour points per control point at least.
-    const int n = std::clamp(static_cast<int>(ps.contour.size() / 3), 6, params.finSplinePoints);
+    const int n = std::clamp(static_cast<int>(ps.contour.size() / 3), 6, params.finSplinePointsFor(p));
     SplineFitResult fit = fitPart(ps.contour, p, n, 128);
     FinModel fin;
     fin.kind = p;

@@ -56,7 +56,7 @@ constexpr const char* k_root = "asset.extras.fishmodel";
                                    const FinModel& f, const FinSettings& fs, const ClosedBSpline& c,
                                    const MeshData& md, const FinMesh& fm) {
   [[maybe_unused]] const auto& [m1, m2, m3, m4, m5, m6, m7, m8, m9, m10] = m;
-  [[maybe_unused]] const auto& [p1, p2, p3, p4, p5, p6, p7, p8, p9] = p;
+  [[maybe_unused]] const auto& [p1, p2, p3, p4, p5, p6, p7, p8, p9, p10] = p;
   [[maybe_unused]] const auto& [a1, a2, a3, a4] = a;
   [[maybe_unused]] const auto& [s1, s2, s3, s4, s5] = s;
   [[maybe_unused]] const auto& [f1, f2, f3, f4, f5, f6, f7, f8, f9, f10] = f;
@@ -182,7 +182,7 @@ class ModelReader : private detail::JsonFields {
     object(j, w);
     onlyKeys(j,
              {"sections", "section_points", "section_samples", "body_spline_points", "fin_spline_points",
-              "depth_ratio", "depth_scale", "head_override", "tilt_override_degrees"},
+              "fin_kind_spline_points", "depth_ratio", "depth_scale", "head_override", "tilt_override_degrees"},
              w);
     ModelParams p;
     auto count = [&](const char* key) { return integer(need(j, key, w), w + "." + key, INT_MIN, INT_MAX); };
@@ -191,6 +191,16 @@ class ModelReader : private detail::JsonFields {
     p.sectionSamples = count("section_samples");
     p.bodySplinePoints = count("body_spline_points");
     p.finSplinePoints = count("fin_spline_points");
+    if (auto kinds = j.find("fin_kind_spline_points"); kinds != j.end()) {  // optional: written when any is set
+      const std::string wk = w + ".fin_kind_spline_points";
+      object(*kinds, wk);
+      for (auto it = kinds->begin(); it != kinds->end(); ++it) {
+        const std::optional<Part> kind = parsePart(it.key());
+        if (!kind || *kind == Part::Body) fail(wk, "names no fin kind: " + describe(json(it.key())));
+        p.finKindSplinePoints[static_cast<std::size_t>(partIndex(*kind))] =
+            integer(it.value(), wk + "." + it.key(), INT_MIN, INT_MAX);
+      }
+    }
     p.depthRatio = number(need(j, "depth_ratio", w), w + ".depth_ratio");
     p.depthScale = number(need(j, "depth_scale", w), w + ".depth_scale");
     const json& head = need(j, "head_override", w);
@@ -393,6 +403,10 @@ json extrasJson(const FishModel& m, const StoredTexture& bodyTex, const std::vec
                  {"depth_scale", p.depthScale},
                  {"head_override", !p.headRight ? "auto" : (*p.headRight ? "right" : "left")},
                  {"tilt_override_degrees", p.tiltDegrees ? json(*p.tiltDegrees) : json("auto")}};
+  json kinds = json::object();
+  for (Part k : kAllParts)
+    if (const int n = p.finKindSplinePoints[static_cast<std::size_t>(partIndex(k))]; n != 0) kinds[partName(k)] = n;
+  if (!kinds.empty()) params["fin_kind_spline_points"] = kinds;  // absent: all 0 (files from before keep their bytes)
   json sections = json::array();
   for (const BodySection& s : m.sections)
     sections.push_back(

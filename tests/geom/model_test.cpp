@@ -346,6 +346,31 @@ TEST(Triangulate, NonConvexPolygons) {
   }
 }
 
+// N per fin kind: the kind's own setting wins over finSplinePoints, the others keep it; a kind's setting is checked.
+TEST(Fins, SplinePointsPerFinKind) {
+  const Project p = fishWithFins();
+  ModelParams params;
+  params.headRight = true;
+  params.finSplinePoints = 12;
+  params.finKindSplinePoints[partIndex(Part::Dorsal)] = 7;
+  const FishModel m = buildModel(p, params);
+  ASSERT_EQ(m.fins.size(), 3u);
+  for (const FinModel& f : m.fins) {
+    SCOPED_TRACE(std::string(partName(f.kind)));
+    const std::size_t want = f.kind == Part::Dorsal ? 7u : 12u;
+    EXPECT_EQ(f.outline.control.size(), want);
+    EXPECT_EQ(params.finSplinePointsFor(f.kind), static_cast<int>(want));
+  }
+  for (auto set : std::vector<std::function<void(ModelParams&)>>{
+           [](ModelParams& q) { q.finKindSplinePoints[partIndex(Part::Caudal)] = 5; },
+           [](ModelParams& q) { q.finKindSplinePoints[partIndex(Part::Anal)] = 129; },
+           [](ModelParams& q) { q.finKindSplinePoints[partIndex(Part::Body)] = 32; }}) {
+    ModelParams q;
+    set(q);
+    EXPECT_EQ(codeOf([&] { checkParams(q); }), ExitCode::Usage);
+  }
+}
+
 TEST(Fins, SettingsMoveTheFin) {
   ModelParams params;
   params.headRight = true;

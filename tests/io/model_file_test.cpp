@@ -113,6 +113,21 @@ TEST(ModelFile, SaveLoadSaveIsByteIdentical) {
   EXPECT_TRUE(a == builtGlb());  // saveModel computes the same meshes as encodeModelGlb's callers
 }
 
+// Per-kind fin spline N is saved only when set (older files keep their bytes) and round-trips exactly.
+TEST(ModelFile, FinKindSplinePointsRoundTrip) {
+  ScratchDir dir;
+  FishModel m = builtModel();
+  m.params.finKindSplinePoints[partIndex(Part::Caudal)] = 20;
+  m.params.finKindSplinePoints[partIndex(Part::Pectoral)] = 9;
+  saveModel(m, dir / "kinds.glb");
+  const FishModel back = loadModel(dir / "kinds.glb");
+  EXPECT_EQ(back.params.finKindSplinePoints, m.params.finKindSplinePoints);
+  EXPECT_TRUE(back == m);
+  saveModel(back, dir / "again.glb");
+  EXPECT_TRUE(readText(dir / "kinds.glb") == readText(dir / "again.glb"));
+  EXPECT_EQ(builtGlb().find("fin_kind_spline_points"), std::string::npos);  // unset: not written
+}
+
 TEST(ModelFile, HandModelWithoutFinsOrTexturesRoundTripsBitExactly) {
   const FishModel m = makeHandModel();
   const std::string glb = toString(encodeModelGlb(m, tetrahedron(20, 15, 5), {}));
@@ -556,6 +571,12 @@ TEST(ModelFileBroken, ParamsOutOfRangeAndVersion) {
                "asset.extras.fishmodel.params are out of range: ");
   expectBroken(withJson([](json& d) { fishmodel(d)["params"]["tilt_override_degrees"] = 90.0; }),
                "params are out of range: ");
+  expectBroken(withJson([](json& d) { fishmodel(d)["params"]["fin_kind_spline_points"] = {{"caudal", 3}}; }),
+               "params are out of range: model parameter out of range: caudal spline points must be 0 or 6..128");
+  expectBroken(withJson([](json& d) { fishmodel(d)["params"]["fin_kind_spline_points"] = {{"body", 12}}; }),
+               "fin_kind_spline_points names no fin kind");
+  expectBroken(withJson([](json& d) { fishmodel(d)["params"]["fin_kind_spline_points"] = {{"dorsal", "many"}}; }),
+               "fin_kind_spline_points.dorsal");
   expectBroken(withJson([](json& d) { fishmodel(d)["version"] = 2; }),
                "case.glb: model file version 2 is not supported (this build reads version 1)");
   expectBroken(withJson([](json& d) { fishmodel(d)["version"] = "1"; }), "version must be an integer");
