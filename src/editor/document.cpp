@@ -286,6 +286,7 @@ void Document::openModelFile(const std::filesystem::path& path) {
   s.modelPath = path;
   execute(std::make_unique<ReplaceProjectCommand>(std::move(s), "Open model"));
   m_savedId = currentId();
+  m_modelSavedRevision = m_modelRevision;
 }
 
 void Document::setModel(FishModel model, std::string label) {
@@ -298,6 +299,7 @@ void Document::saveModelFile(const std::filesystem::path& path) {
   if (!hasModel()) throw Error(ExitCode::Usage, "save model: build or open a model first");
   io::saveModel(*model(), path);  // atomic; throws and leaves the document unchanged
   m_state.modelPath = path;
+  m_modelSavedRevision = m_modelRevision;
 }
 
 std::string Document::displayName() const {

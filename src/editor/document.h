@@ -69,8 +69,12 @@ class Document {
   // The project file (*.fishproj) Save writes to; empty for a photo that was never saved as a project.
   const std::filesystem::path& filePath() const { return m_state.filePath; }
   bool hasPhoto() const { return !m_state.project.photo.empty(); }
-  // True when the project differs from what was last opened from or saved to filePath().
-  bool modified() const { return currentId() != m_savedId; }
+  // True when there is work no file holds: the project differs from what was last opened from or saved to
+  // filePath(), or there is a model that changed since it was last opened from or saved to a .glb (a .fishproj does
+  // not hold the model, so saving only the project leaves a built or edited model unsaved).
+  bool modified() const { return currentId() != m_savedId || modelUnsaved(); }
+  // A model exists and changed since it was last opened or saved (Save model).
+  bool modelUnsaved() const { return hasModel() && m_modelRevision != m_modelSavedRevision; }
 
   EditorSettings settings;
 
@@ -174,6 +178,7 @@ class Document {
   std::uint64_t m_nextId = 1;
   std::uint64_t m_baseId = 0;   // id of the state below the oldest undo entry
   std::uint64_t m_savedId = 0;  // id of the state last opened or saved
+  std::uint64_t m_modelSavedRevision = 0;  // modelRevision() when the model was last opened or saved
   std::size_t m_historyBudget;
   std::size_t m_historyBytes = 0;
 

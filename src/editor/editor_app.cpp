@@ -587,7 +587,18 @@ bool EditorApp::save() {
     showPathDialog(PathDialog::Purpose::SaveProject);
     return false;
   }
-  return saveProject(m_document.filePath());
+  if (!saveProject(m_document.filePath())) return false;
+  // The project file does not hold the model: save it too (to its file, else ask for one), so Save leaves nothing
+  // unsaved and "Save and quit" loses no model edits.
+  if (m_document.modelUnsaved()) {
+    if (m_document.modelPath().empty()) {
+      setMessage("Saved the project; the 3D model is not saved yet: choose a file for it", false);
+      showPathDialog(PathDialog::Purpose::SaveModel);
+      return false;
+    }
+    return saveModel(m_document.modelPath());
+  }
+  return true;
 }
 
 bool EditorApp::importScribble(const fs::path& path) {

@@ -705,3 +705,36 @@ TEST(Document, UndoAllRedoAllGivesByteIdenticalSavedFiles) {
 
 }  // namespace
 }  // namespace fish::editor
+
+namespace fish::editor {
+namespace {
+
+// A .fishproj does not hold the model: saving only the project leaves a built or edited model unsaved (the title's
+// "*", the quit question and the autosave keep it); Save model clears it; a later model edit sets it again.
+TEST(ModelCommands, SavingOnlyTheProjectLeavesTheModelUnsaved) {
+  const fs::path dir = tempDir("model_unsaved");
+  Document d;
+  newFishDocument(d);
+  d.saveProjectFile(dir / "fish.fishproj");
+  EXPECT_FALSE(d.modified());
+  d.buildModel();
+  d.saveProjectFile(dir / "fish.fishproj");
+  EXPECT_TRUE(d.modelUnsaved());
+  EXPECT_TRUE(d.modified());
+  d.saveModelFile(dir / "fish.glb");
+  EXPECT_FALSE(d.modelUnsaved());
+  EXPECT_FALSE(d.modified());
+  d.setFinSettings(0, FinSettings{1.0, 0.0, 10.0, 0.0});
+  EXPECT_TRUE(d.modelUnsaved());
+  d.saveProjectFile(dir / "fish.fishproj");
+  EXPECT_TRUE(d.modified()) << "the fin edit is only in memory";
+  d.saveModelFile(dir / "fish.glb");
+  EXPECT_FALSE(d.modified());
+  // Opened from a .glb: nothing unsaved.
+  Document e;
+  e.openModelFile(dir / "fish.glb");
+  EXPECT_FALSE(e.modified());
+}
+
+}  // namespace
+}  // namespace fish::editor
