@@ -1,11 +1,14 @@
 #include "atomic_file.h"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <random>
 #include <string>
@@ -155,12 +158,32 @@ void writeFileAtomic(const std::filesystem::path& path, std::span<const std::uin
     fail(err == EISDIR ? ExitCode::CantCreate : ExitCode::IoErr, path, "rename failed", err);
   }
   tmp.committed();
+  removeStaleTemps(dir, path.filename().string());
 
   // Makes the rename itself durable. The destination already holds the new bytes at this point, so a failure here
   // is reported (the write may not survive a crash) but cannot be undone. Some file systems do not support fsync
   // on folders (EINVAL); there is nothing more to do on those.
   if (int err = fsyncRetry(dirFd); err != 0 && err != EINVAL && err != ENOTSUP)
     fail(ExitCode::IoErr, path, "fsync of folder " + displayPath(dir) + " failed", err);
+}
+
+std::size_t removeStaleTemps(const std::filesystem::path& dir, const std::string& destName) {
+  const std::string prefix = "." + destName.substr(0, std::min<std::size_t>(destName.size(), 180)) + ".tmp-";
+  std::size_t removed = 0;
+  std::error_code ec;
+  for (std::filesystem::directory_iterator it(dir, ec), last; !ec && it != last; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    if (name.size() <= prefix.size() || name.compare(0, prefix.size(), prefix) != 0) continue;
+    // ".<name>.tmp-<pid>-<n>-<random>": only a writer that is gone can have left it.
+    char* stop = nullptr;
+    const long pid = std::strtol(name.c_str() + prefix.size(), &stop, 10);
+    if (stop == name.c_str() + prefix.size() || *stop != '-' || pid <= 0) continue;
+    if (pid == static_cast<long>(::getpid())) continue;  // ours: a concurrent write in this process
+    if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;  // alive (or not ours to ask)
+    std::error_code rm;
+    if (std::filesystem::is_regular_file(it->symlink_status(rm)) && std::filesystem::remove(it->path(), rm)) ++removed;
+  }
+  return removed;
 }
 
 void syncFolder(const std::filesystem::path& dir) {

@@ -1,9 +1,11 @@
 #pragma once
 // Crash-safe file replacement: the bytes go to a temporary file in the destination's folder, which is fsync'ed and
 // renamed over the destination, then the folder is fsync'ed. A reader sees the old file or the new one, never a mix.
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <span>
+#include <string>
 #include <string_view>
 
 namespace fish::io {
@@ -16,6 +18,12 @@ namespace fish::io {
 // a failed fsync of the folder after the rename (IoErr): the new content is in place but may not survive a crash.
 void writeFileAtomic(const std::filesystem::path& path, std::span<const std::uint8_t> bytes);
 void writeFileAtomic(const std::filesystem::path& path, std::string_view text);
+
+// Removes the temporary files of `destName` in `dir` that a killed writer left behind: ".<destName>.tmp-<pid>-..."
+// regular files whose pid is no running process (a live writer's, this process's and unparsable names are kept).
+// writeFileAtomic calls it after each successful replace, so leftovers of a crash go with the next save. Never
+// throws; returns how many it removed.
+std::size_t removeStaleTemps(const std::filesystem::path& dir, const std::string& destName);
 
 // fsync of a folder, so that a rename or unlink done in it survives a crash. Throws fish::Error(IoErr) naming the
 // folder when it cannot be opened or synced (file systems without fsync on folders, EINVAL/ENOTSUP, are not errors).

@@ -2,6 +2,8 @@
 #include "support/test_support.h"
 
 #include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -155,6 +157,40 @@ TEST(AtomicFile, ConcurrentWritersNeverMix) {
   std::string got = readText(target);
   EXPECT_NE(std::find(contents.begin(), contents.end(), got), contents.end());
   EXPECT_EQ(listDir(dir.path()), std::set<std::string>{"shared.txt"});
+}
+
+}  // namespace
+}  // namespace fish::io
+
+namespace fish::io {
+namespace {
+
+// A pid no process has: a child that has exited and been reaped.
+pid_t deadPid() {
+  const pid_t pid = ::fork();
+  if (pid == 0) ::_exit(0);
+  int st = 0;
+  ::waitpid(pid, &st, 0);
+  return pid;
+}
+
+// A writer killed mid-save leaves ".<name>.tmp-<pid>-..."; the next save of that name removes it, and only it.
+TEST(AtomicFile, NextSaveRemovesTemporariesOfDeadWriters) {
+  test::ScratchDir dir;
+  const pid_t dead = deadPid();
+  const std::string deadTemp = ".fish.glb.tmp-" + std::to_string(dead) + "-3-deadbeef";
+  const std::string liveTemp = ".fish.glb.tmp-" + std::to_string(::getppid()) + "-1-00000000";  // a live process
+  const std::string otherName = ".other.glb.tmp-" + std::to_string(dead) + "-1-00000000";       // another file's
+  const std::string odd = ".fish.glb.tmp-notapid";
+  for (const std::string& n : {deadTemp, liveTemp, otherName, odd}) writeFileAtomic(dir / n, "partial");
+  writeFileAtomic(dir / "fish.glb", "new content");
+  EXPECT_FALSE(std::filesystem::exists(dir / deadTemp));
+  EXPECT_TRUE(std::filesystem::exists(dir / liveTemp));
+  EXPECT_TRUE(std::filesystem::exists(dir / otherName));
+  EXPECT_TRUE(std::filesystem::exists(dir / odd));
+  EXPECT_EQ(fish::test::slurp(dir / "fish.glb"), "new content");
+  EXPECT_EQ(removeStaleTemps(dir.path(), "other.glb"), 1u);
+  EXPECT_EQ(removeStaleTemps(dir.path(), "other.glb"), 0u);
 }
 
 }  // namespace
