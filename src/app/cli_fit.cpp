@@ -202,6 +202,7 @@ int runFit(std::span<const std::string_view> args) {
   if (!a.weights.empty()) a.options.start = loadStartWeights(a.weights, names);
 
   std::unique_ptr<gl::Context> context;
+  gl::preferSingleThreadedRasterizer();  // this process draws nothing but 341x213-sized silhouettes
   try {
     context = gl::createHeadlessContext();
   } catch (const Error& e) {

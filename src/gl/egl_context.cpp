@@ -3,6 +3,7 @@
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
 
+#include <cstdlib>
 #include <mutex>
 #include <string>
 #include <string_view>
@@ -176,5 +177,7 @@ class EglContext final : public Context {
 }  // namespace
 
 std::unique_ptr<Context> createHeadlessContext() { return std::make_unique<EglContext>(); }
+
+void preferSingleThreadedRasterizer() { ::setenv("LP_NUM_THREADS", "1", /*overwrite=*/0); }
 
 }  // namespace fish::gl

@@ -129,6 +129,8 @@ struct Setup {
 };
 
 Setup& setup() {
+  // As `fishmodel fit` does (an explicit LP_NUM_THREADS wins: LP_NUM_THREADS=2 fit_bench times llvmpipe's default).
+  preferSingleThreadedRasterizer();
   static Setup s;  // one context and database for the whole run
   return s;
 }
