@@ -25,10 +25,10 @@ class Context {
 std::unique_ptr<Context> createHeadlessContext();
 
 // For a process that only draws tiny frames (the silhouette fit: ~80 triangles into 341x213): asks Mesa's llvmpipe
-// for one rasterizer thread (LP_NUM_THREADS=1) unless the variable is already set. Measured with fit_bench on the
-// 2-core machine: 0.11 ms per E instead of 0.28 ms with llvmpipe's default threads, whose hand-off costs more than
-// such a frame (a GPU driver ignores the variable). Call before the first context, while the process has one thread
-// (setenv); it does not change a context that already exists.
+// to rasterize in the calling thread (LP_NUM_THREADS=0) unless the variable is already set. Measured with fit_bench
+// on the quiet 2-vCPU machine: 0.10 ms per E instead of 0.27-0.32 ms with one or two rasterizer threads, whose
+// hand-off (waking a thread on an idle vCPU) costs more than such a frame. A GPU driver ignores the variable. Call
+// before the first context, while the process has one thread (setenv); it does not change an existing context.
 void preferSingleThreadedRasterizer();
 
 // Desktop window with an OpenGL 4.5 core context, current when returned; vsync on.

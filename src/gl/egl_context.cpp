@@ -178,6 +178,6 @@ class EglContext final : public Context {
 
 std::unique_ptr<Context> createHeadlessContext() { return std::make_unique<EglContext>(); }
 
-void preferSingleThreadedRasterizer() { ::setenv("LP_NUM_THREADS", "1", /*overwrite=*/0); }
+void preferSingleThreadedRasterizer() { ::setenv("LP_NUM_THREADS", "0", /*overwrite=*/0); }
 
 }  // namespace fish::gl

@@ -129,7 +129,8 @@ struct Setup {
 };
 
 Setup& setup() {
-  // As `fishmodel fit` does (an explicit LP_NUM_THREADS wins: LP_NUM_THREADS=2 fit_bench times llvmpipe's default).
+  // As `fishmodel fit` does (an explicit LP_NUM_THREADS wins: LP_NUM_THREADS=2 fit_bench times llvmpipe's default
+  // on 2 cores).
   preferSingleThreadedRasterizer();
   static Setup s;  // one context and database for the whole run
   return s;
