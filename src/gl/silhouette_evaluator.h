@@ -66,8 +66,9 @@ enum class CountPath {
   Compute,         // render R8, then a compute shader XORs and reduces (shared-memory sums + atomicAdd into an SSBO)
 };
 std::string_view countPathName(CountPath path);  // "readback", "occlusion", "compute"
-// The fastest path measured on llvmpipe (Mesa 22.3, LLVM 15, 2 cores): one E of the paper's setting (341x213, 80
-// triangles) took 177 us by read-back, 477 us by occlusion query, 511 us by compute shader (fit_bench). The read-back
+// The fastest path measured on llvmpipe (Mesa 22.3, LLVM 15, 2 cores, rasterizing in the calling thread as the fit
+// does, see gl::preferSingleThreadedRasterizer): one E of the paper's setting (341x213, 80 triangles) took 122 us by
+// read-back, 243 us by occlusion query, 307 us by compute shader (fit_bench). The read-back
 // is only the target's bounding box (~36 k bytes) and the CPU loop vectorises; the other two pay for a second pass
 // whose texelFetch per pixel costs more on llvmpipe than the copy.
 inline constexpr CountPath kDefaultCountPath = CountPath::Readback;
