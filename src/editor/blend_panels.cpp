@@ -1,5 +1,6 @@
 #include "editor/blend_panels.h"
 
+#include <chrono>
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -142,11 +143,17 @@ const gl::RenderTarget* BlendStage::thumbnail(const io::ModelEntry& entry) const
 
 int BlendStage::renderThumbnails(EditorApp& app, int budget) {
   if (!m_catalog.isOpen()) return 0;
-  try {
-    m_catalog.refresh();
-  } catch (const std::exception& e) {
-    m_dbError = e.what();
-    return 0;
+  // Changes made outside the editor are picked up within a second; the stage's own add/remove/rename reload at once.
+  // (A refresh lists the folder and stats every file: not something to do in every frame.)
+  const auto now = std::chrono::steady_clock::now();
+  if (now - m_lastRefresh >= std::chrono::seconds(1)) {
+    m_lastRefresh = now;
+    try {
+      m_catalog.refresh();
+    } catch (const std::exception& e) {
+      m_dbError = e.what();
+      return 0;
+    }
   }
   std::set<std::string> listed;
   for (const io::ModelEntry& e : m_catalog.entries()) listed.insert(e.sha256);
@@ -180,9 +187,9 @@ int BlendStage::renderThumbnails(EditorApp& app, int budget) {
 bool BlendStage::updatePreview(EditorApp& app) {
   const PreviewKey key = currentKey();
   if (m_previewKey == key) return false;
-  m_previewKey = key;
   ModelView& mv = app.modelView();
-  if (mv.dragging()) return false;
+  if (mv.dragging()) return false;  // still pending: shown once the drag ends
+  m_previewKey = key;
   m_blended.reset();
   if (m_weights.weights.empty()) {
     m_blendError.clear();
@@ -290,6 +297,7 @@ bool BlendStage::startFit(EditorApp& app) {
     if (iterations < 0 || iterations > 100000) throw Error(ExitCode::Usage, "fit: iterations must be 0..100000");
     const Mask& body = app.document().project().part(Part::Body).mask;
     req.target = fitTarget(app.document().project(), s.size);
+    req.masksRevision = app.document().masksRevision();
     req.photoSize = {body.width, body.height};
     for (const io::ModelEntry& e : m_catalog.entries()) {
       if (e.broken) continue;
@@ -330,6 +338,10 @@ bool BlendStage::applyFit(EditorApp& app) {
     return false;
   }
   if (app.busy() || app.modelView().dragging()) return false;
+  if (m_fitOutcome->masksRevision != app.document().masksRevision()) {
+    app.setMessage("the segmentation changed since this fit ran: fit again to apply", true);
+    return false;
+  }
   try {
     app.document().setModel(*m_fitOutcome->model, "Apply fit");
   } catch (const std::exception& e) {
@@ -542,7 +554,6 @@ void BlendPanel::drawContent(EditorApp& app) {
 void FitPanel::drawContent(EditorApp& app) {
   BlendStage& stage = app.blendStage();
   m_rects.clear();
-  stage.pollFit(app);
   FitSettings& s = stage.fitSettings();
   ImGui::TextUnformatted("Fit to photo (body mask)");
   ImGui::Separator();

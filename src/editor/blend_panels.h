@@ -18,6 +18,7 @@
 // - Fit: FitJob (own GL context on its thread); the panel plots E per iteration live and shows progress and IoU.
 //   Apply copies the fitted weights into the blend weights and stores the fitted blend, placed on the photo, as one
 //   command.
+#include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -122,6 +123,7 @@ class BlendStage {
   std::string m_dbError;
   std::unique_ptr<gl::ModelRenderer> m_thumbRenderer;
   bool m_thumbRendererFailed = false;
+  std::chrono::steady_clock::time_point m_lastRefresh{};  // of the database folder (renderThumbnails)
   std::map<std::string, gl::RenderTarget> m_thumbnails;  // by sha256
   std::uint64_t m_thumbnailRenders = 0;
 

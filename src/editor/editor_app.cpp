@@ -196,6 +196,7 @@ void EditorApp::frame(glm::ivec2 displaySize, float dt) {
   m_sawInput = anyInput(io);
 
   pollJob();
+  m_blend.pollFit(*this);  // in every stage, so a fit that ends while another stage is shown is reported
   if (m_persistence) {
     if (std::string err = m_persistence->tick(m_document); !err.empty()) setMessage(std::move(err), true);
   }

@@ -46,6 +46,7 @@ FitProgress FitJob::progress() const {
 void FitJob::run(FitRequest request) {
   FitOutcome out;
   out.names = request.names;
+  out.masksRevision = request.masksRevision;
   try {
     std::unique_ptr<gl::Context> context;
     try {

@@ -33,6 +33,7 @@ struct FitRequest {
   Mask target;                          // at the fit resolution (fitTarget)
   glm::ivec2 photoSize{0};              // the body mask's (photo's) size: the placed model's frame
   gl::BodyFitOptions options;           // method, eps, step, iterations (callback is set by the job)
+  std::uint64_t masksRevision = 0;      // Document::masksRevision() of the mask fitted (Apply refuses a stale fit)
 };
 
 struct FitProgress {
@@ -47,6 +48,7 @@ struct FitOutcome {
   ExitCode code = ExitCode::Ok;     // the fish::Error's code when !ok
   std::string message;              // error, or a one-line summary
   std::vector<std::string> names;
+  std::uint64_t masksRevision = 0;  // the request's
   gl::BodyFitResult result;
   std::optional<FishModel> model;   // the fitted blend placed on the photo (fish::placeBlendInBox); nullopt when !ok
 };

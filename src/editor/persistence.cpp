@@ -25,7 +25,7 @@ Persistence::Persistence(const fs::path& stateFolder, fs::path settingsFile,
     m_store = std::make_unique<io::AutosaveStore>(stateFolder);
     m_autosave = std::make_unique<AutosaveController>(*m_store, seconds);
     if (!m_autosave->active() && !m_autosave->lastError().empty())
-      m_messages.push_back("autosave is off: " + m_autosave->lastError());
+      m_messages.push_back(m_autosave->lastError());  // already "autosave is off: ..."
     for (const std::string& m : m_autosave->recoveryMessages()) m_messages.push_back(m);
   } catch (const std::exception& e) {
     m_autosave.reset();
@@ -42,7 +42,7 @@ std::string Persistence::tick(const Document& doc) {
   const std::string& err = m_autosave->lastError();
   if (err == m_lastError) return {};
   m_lastError = err;
-  return err.empty() ? std::string() : "autosave failed: " + err;
+  return err;  // already "autosave failed: ..." (AutosaveController)
 }
 
 std::string Persistence::noteFile(const fs::path& path) {

@@ -5,6 +5,8 @@
 //
 // Models: synthetic body-only fish (tests/gl/synthetic_fish.h, no GrabCut); the fit's target is the blend of known
 // weights placed in a 341x213 frame and rasterised by geom's CPU rasteriser, stored as the document's body mask.
+#include <chrono>
+#include <thread>
 #include <gtest/gtest.h>
 
 #include <unistd.h>
@@ -27,6 +29,7 @@
 #include "gl/gl.h"
 #include "gl/model_renderer.h"
 #include "gl/render_target.h"
+#include "gl/gl_test_context.h"
 #include "gl/synthetic_fish.h"
 #include "io/model_file.h"
 #include "support/test_support.h"
@@ -41,24 +44,20 @@ const std::vector<double> kTruth = {0.6, 0.3, 0.1};
 const std::vector<test::FishShape> kShapes = {{0.35, 0.6, 0.12, 0.0}, {0.22, 0.4, 0.35, 0.25}, {0.5, 0.75, 0.06, -0.2}};
 const char* const kNames[] = {"a", "b", "c"};
 
-class BlendStageTest : public ::testing::Test {
+// One headless context per suite and the no-GL-error check per case come from gl::test::GlTest.
+class BlendStageTest : public gl::test::GlTest {
  protected:
   static void SetUpTestSuite() {
-    try {
-      s_context = gl::createHeadlessContext();
-    } catch (const Error& e) {
-      s_contextError = e.what();
-    }
+    GlTest::SetUpTestSuite();
     for (const test::FishShape& s : kShapes) {
       s_models.push_back(test::buildSyntheticFish(s));
       s_canonical.push_back(toCanonical(s_models.back()));
     }
   }
-  static void TearDownTestSuite() { s_context.reset(); }
 
   void SetUp() override {
-    ASSERT_TRUE(s_context) << "no headless GL context: " << s_contextError;
-    s_context->makeCurrent();
+    GlTest::SetUp();
+    if (HasFatalFailure()) return;
     m_dir = fs::path(FISH_BINARY_DIR) / ("blend_stage_test_" + std::to_string(::getpid()) + "_" +
                                          ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(m_dir);
@@ -72,15 +71,23 @@ class BlendStageTest : public ::testing::Test {
   void TearDown() override {
     app.reset();
     m_target = gl::RenderTarget();
-    if (s_context) {
-      EXPECT_EQ(glGetError(), static_cast<GLenum>(GL_NO_ERROR)) << "the case left a GL error";
-    }
+    GlTest::TearDown();  // after the GL objects are gone: the case left no GL error
     fs::remove_all(m_dir);
   }
 
   void frame(int n = 1) {
     const gl::TargetBinding into(m_target);  // the offscreen "window"
     for (int i = 0; i < n; ++i) app->frame(kDisplay, 1.0f / 60.0f);
+  }
+  // Frames until the database panel has seen a change made outside the editor (it re-reads the folder at most once
+  // a second), at most 5 s.
+  template <class Pred>
+  void frameUntil(Pred done) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+    while (!done() && std::chrono::steady_clock::now() < end) {
+      frame();
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
   }
   ImGuiIO& io() { return ImGui::GetIO(); }
   void click(std::optional<glm::vec4> rect) {
@@ -127,8 +134,6 @@ class BlendStageTest : public ::testing::Test {
   static inline std::vector<CanonicalModel> s_canonical;
 
  private:
-  static inline std::unique_ptr<gl::Context> s_context;
-  static inline std::string s_contextError;
   gl::RenderTarget m_target;
 };
 
@@ -215,7 +220,7 @@ TEST_F(BlendStageTest, DatabaseEditsFromThePanelAndBadNames) {
   EXPECT_FALSE(fs::exists(m_dir / "db" / "third.glb"));
   // A broken file is listed as broken with its reason; blending around it works, and the UI does not crash on it.
   test::writeBytes(m_dir / "db" / "broken.glb", "not a glb");
-  frame(2);
+  frameUntil([&] { return stage().catalog().find("broken") != nullptr; });
   const io::ModelEntry* broken = stage().catalog().find("broken");
   ASSERT_NE(broken, nullptr);
   EXPECT_TRUE(broken->broken);
@@ -349,12 +354,17 @@ TEST_F(BlendStageTest, PaperFitDecreasesEAndCancelStopsEarly) {
   ASSERT_TRUE(stage().fitOutcome() && stage().fitOutcome()->ok) << app->message();
   const auto& e = stage().fitOutcome()->result.errors;
   ASSERT_EQ(e.size(), 6u);
-  EXPECT_LE(e.back(), e.front());
+  EXPECT_LT(e.back(), e.front());
   // A long paper run, cancelled as soon as it has started: it stops well before its budget.
   s.iterations = 100000;
   ASSERT_TRUE(stage().startFit(*app));
   EXPECT_FALSE(stage().startFit(*app));  // one at a time
-  while (stage().fitProgress().iteration < 1) frame();
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (stage().fitProgress().iteration < 1) {
+    ASSERT_TRUE(stage().fitBusy()) << "the fit ended before its first iteration: " << app->message();
+    ASSERT_LT(std::chrono::steady_clock::now(), deadline) << "no iteration within 60 s";
+    frame();
+  }
   click(app->fitPanel().itemRect("Cancel"));
   stage().waitForFit(*app);
   ASSERT_TRUE(stage().fitOutcome().has_value());
@@ -373,7 +383,7 @@ TEST_F(BlendStageTest, FitNeedsABodyMaskAndTwoModels) {
   EXPECT_NE(stage().fitBlocker(*app).find("at least 2"), std::string::npos) << stage().fitBlocker(*app);
   EXPECT_FALSE(stage().startFit(*app));
   io::saveModel(s_models[1], m_dir / "db" / "b.glb");
-  frame(2);
+  frameUntil([&] { return stage().catalog().find("b") != nullptr; });
   EXPECT_EQ(stage().fitBlocker(*app), "");
   app->document().execute(std::make_unique<ReplaceProjectCommand>(Project{}, fs::path{}, "Open"));
   EXPECT_NE(stage().fitBlocker(*app).find("body mask"), std::string::npos);
