@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
@@ -158,16 +159,17 @@ void writeFileAtomic(const std::filesystem::path& path, std::span<const std::uin
     fail(err == EISDIR ? ExitCode::CantCreate : ExitCode::IoErr, path, "rename failed", err);
   }
   tmp.committed();
-  removeStaleTemps(dir, path.filename().string());
 
   // Makes the rename itself durable. The destination already holds the new bytes at this point, so a failure here
   // is reported (the write may not survive a crash) but cannot be undone. Some file systems do not support fsync
   // on folders (EINVAL); there is nothing more to do on those.
   if (int err = fsyncRetry(dirFd); err != 0 && err != EINVAL && err != ENOTSUP)
     fail(ExitCode::IoErr, path, "fsync of folder " + displayPath(dir) + " failed", err);
+  removeStaleTemps(dir, path.filename().string());  // after the new file is durable
 }
 
 std::size_t removeStaleTemps(const std::filesystem::path& dir, const std::string& destName) {
+  constexpr auto kStaleTempAge = std::chrono::minutes(10);
   const std::string prefix = "." + destName.substr(0, std::min<std::size_t>(destName.size(), 180)) + ".tmp-";
   std::size_t removed = 0;
   std::error_code ec;
@@ -180,6 +182,11 @@ std::size_t removeStaleTemps(const std::filesystem::path& dir, const std::string
     if (stop == name.c_str() + prefix.size() || *stop != '-' || pid <= 0) continue;
     if (pid == static_cast<long>(::getpid())) continue;  // ours: a concurrent write in this process
     if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;  // alive (or not ours to ask)
+    // A pid from another PID namespace (a container, another NFS client) is not running *here*: only temporaries
+    // untouched for kStaleTempAge are taken for leftovers (a live writer renames its file within seconds).
+    std::error_code te;
+    const auto written = std::filesystem::last_write_time(it->path(), te);
+    if (te || std::filesystem::file_time_type::clock::now() - written < kStaleTempAge) continue;
     std::error_code rm;
     if (std::filesystem::is_regular_file(it->symlink_status(rm)) && std::filesystem::remove(it->path(), rm)) ++removed;
   }

@@ -20,7 +20,8 @@ void writeFileAtomic(const std::filesystem::path& path, std::span<const std::uin
 void writeFileAtomic(const std::filesystem::path& path, std::string_view text);
 
 // Removes the temporary files of `destName` in `dir` that a killed writer left behind: ".<destName>.tmp-<pid>-..."
-// regular files whose pid is no running process (a live writer's, this process's and unparsable names are kept).
+// regular files whose pid is no running process and that are at least 10 minutes old (a live writer's, this
+// process's, a young file's and unparsable names are kept: a pid may belong to another PID namespace).
 // writeFileAtomic calls it after each successful replace, so leftovers of a crash go with the next save. Never
 // throws; returns how many it removed.
 std::size_t removeStaleTemps(const std::filesystem::path& dir, const std::string& destName);

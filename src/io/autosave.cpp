@@ -23,7 +23,6 @@
 #include "io/json_util.h"
 #include "io/model_file.h"
 #include "io/project_file.h"
-#include "io/settings_file.h"
 
 namespace fish::io {
 
@@ -305,13 +304,16 @@ void AutosaveSession::save(const Project& project, const FishModel* model, const
   try {
     saveProject(project, projectPath);
     if (model) saveModel(*model, modelPath);
-    writeFileAtomic(m_folder / kManifestName, manifestText(m_id, generation, meta, model != nullptr));
-  } catch (...) {
+  } catch (...) {  // the manifest still names the previous generation, which stays whole
     std::error_code ec;
     fs::remove(projectPath, ec);
     fs::remove(modelPath, ec);
     throw;
   }
+  // Not inside the clean-up above: writeFileAtomic can throw after its rename (the folder fsync failed), when the
+  // manifest on disk already names this generation, whose files must then stay. A failure before the rename leaves
+  // the previous manifest, and the next save() writes these names again.
+  writeFileAtomic(m_folder / kManifestName, manifestText(m_id, generation, meta, model != nullptr));
   // The new generation is the one offered now; the old one's files go.
   if (m_generation > 0) {
     std::error_code ec;
@@ -455,10 +457,11 @@ RecoveredDocument loadSet(const fs::path& folder, const Recoverable& r, std::uin
   std::error_code ec;
   if (!fs::exists(folder / kManifestName, ec))
     throw Error(ExitCode::DataErr, "autosave " + r.session + ": " + (r.error.empty() ? "no manifest" : r.error));
-  const Manifest m = readManifest(folder, r.session);  // DataErr names the problem
+  Manifest m;
   RecoveredDocument d;
-  d.meta = m.meta;
   try {
+    m = readManifest(folder, r.session);  // DataErr names the problem
+    d.meta = m.meta;
     d.project = loadProject(folder / m.projectFile);
     if (!m.modelFile.empty()) d.model = loadModel(folder / m.modelFile);
   } catch (const Error& e) {

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cstring>
 #include <string>
 #include <thread>
@@ -182,12 +183,18 @@ TEST(AtomicFile, NextSaveRemovesTemporariesOfDeadWriters) {
   const std::string liveTemp = ".fish.glb.tmp-" + std::to_string(::getppid()) + "-1-00000000";  // a live process
   const std::string otherName = ".other.glb.tmp-" + std::to_string(dead) + "-1-00000000";       // another file's
   const std::string odd = ".fish.glb.tmp-notapid";
-  for (const std::string& n : {deadTemp, liveTemp, otherName, odd}) writeFileAtomic(dir / n, "partial");
+  const std::string youngTemp = ".fish.glb.tmp-" + std::to_string(dead) + "-4-00000001";  // dead pid, written now
+  for (const std::string& n : {deadTemp, liveTemp, otherName, odd, youngTemp}) {
+    writeFileAtomic(dir / n, "partial");
+    if (n != youngTemp)
+      std::filesystem::last_write_time(dir / n, std::filesystem::file_time_type::clock::now() - std::chrono::hours(1));
+  }
   writeFileAtomic(dir / "fish.glb", "new content");
   EXPECT_FALSE(std::filesystem::exists(dir / deadTemp));
   EXPECT_TRUE(std::filesystem::exists(dir / liveTemp));
   EXPECT_TRUE(std::filesystem::exists(dir / otherName));
   EXPECT_TRUE(std::filesystem::exists(dir / odd));
+  EXPECT_TRUE(std::filesystem::exists(dir / youngTemp)) << "a recent temporary may be a writer in another namespace";
   EXPECT_EQ(fish::test::slurp(dir / "fish.glb"), "new content");
   EXPECT_EQ(removeStaleTemps(dir.path(), "other.glb"), 1u);
   EXPECT_EQ(removeStaleTemps(dir.path(), "other.glb"), 0u);
