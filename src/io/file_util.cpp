@@ -1,13 +1,17 @@
 #include "file_util.h"
 
 #include <fcntl.h>
+#include <pwd.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
+#include <string>
+#include <vector>
 
 #include "geom/error.h"
 
@@ -64,6 +68,24 @@ std::string readFileLimited(const std::filesystem::path& path, std::uint64_t max
   if (got > maxBytes) throw tooLarge();
   out.resize(got);
   return out;
+}
+
+namespace fs = std::filesystem;
+
+fs::path xdgBaseFolder(const char* xdgVariable, const fs::path& homeRelative) {
+  if (const char* xdg = std::getenv(xdgVariable); xdg && *xdg && fs::path(xdg).is_absolute()) return fs::path(xdg);
+  std::string home;
+  if (const char* h = std::getenv("HOME"); h && *h) home = h;
+  if (home.empty()) {
+    std::vector<char> buf(16384);
+    passwd pw{};
+    passwd* found = nullptr;
+    if (::getpwuid_r(::getuid(), &pw, buf.data(), buf.size(), &found) == 0 && found && found->pw_dir)
+      home = found->pw_dir;
+  }
+  if (home.empty() || !fs::path(home).is_absolute())
+    throw Error(ExitCode::CantCreate, std::string("neither ") + xdgVariable + " nor HOME is set");
+  return fs::path(home) / homeRelative;
 }
 
 }  // namespace fish::io

@@ -14,4 +14,9 @@ std::string displayPath(const std::filesystem::path& path);
 // file grows).
 std::string readFileLimited(const std::filesystem::path& path, std::uint64_t maxBytes);
 
+// An XDG base folder: $<xdgVariable> when it is set to an absolute path (the XDG rule: relative ones are ignored),
+// else $HOME/<homeRelative> (HOME from the password database when unset). Throws fish::Error(CantCreate) naming
+// both when neither can be found. The settings file, the autosave store and the model database use it.
+std::filesystem::path xdgBaseFolder(const char* xdgVariable, const std::filesystem::path& homeRelative);
+
 }  // namespace fish::io

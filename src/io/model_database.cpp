@@ -150,11 +150,11 @@ bool fromJson(const std::string& text, const fs::path& folder, std::vector<Model
 }  // namespace
 
 fs::path defaultDatabasePath() {
-  const char* xdg = std::getenv("XDG_DATA_HOME");
-  if (xdg && *xdg && fs::path(xdg).is_absolute()) return fs::path(xdg) / "fishmodel" / "models";
-  const char* home = std::getenv("HOME");
-  if (home && *home) return fs::path(home) / ".local" / "share" / "fishmodel" / "models";
-  usage("no model database folder: set XDG_DATA_HOME or HOME, or pass --db DIR");
+  try {
+    return xdgBaseFolder("XDG_DATA_HOME", fs::path(".local") / "share") / "fishmodel" / "models";
+  } catch (const Error&) {
+    usage("no model database folder: set XDG_DATA_HOME or HOME, or pass --db DIR");
+  }
 }
 
 bool isValidModelName(const std::string& name) {

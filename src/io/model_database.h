@@ -33,8 +33,8 @@ struct ModelEntry {
   bool operator==(const ModelEntry&) const = default;
 };
 
-// $XDG_DATA_HOME/fishmodel/models when XDG_DATA_HOME is set and absolute, else $HOME/.local/share/fishmodel/models.
-// Throws fish::Error(Usage) when neither gives a path.
+// $XDG_DATA_HOME/fishmodel/models when XDG_DATA_HOME is set and absolute, else $HOME/.local/share/fishmodel/models
+// (HOME from the password database when unset; io::xdgBaseFolder). Throws fish::Error(Usage) when neither gives a path.
 std::filesystem::path defaultDatabasePath();
 
 // True for a valid model name (rules above).

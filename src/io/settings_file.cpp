@@ -1,7 +1,6 @@
 // UI settings file (see settings_file.h).
 #include "io/settings_file.h"
 
-#include <pwd.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -93,22 +92,6 @@ void readFields(const json& doc, Settings& s, std::vector<std::string>& problems
 }
 
 }  // namespace
-
-fs::path xdgBaseFolder(const char* xdgVariable, const fs::path& homeRelative) {
-  if (const char* xdg = std::getenv(xdgVariable); xdg && *xdg && fs::path(xdg).is_absolute()) return fs::path(xdg);
-  std::string home;
-  if (const char* h = std::getenv("HOME"); h && *h) home = h;
-  if (home.empty()) {
-    std::vector<char> buf(16384);
-    passwd pw{};
-    passwd* found = nullptr;
-    if (::getpwuid_r(::getuid(), &pw, buf.data(), buf.size(), &found) == 0 && found && found->pw_dir)
-      home = found->pw_dir;
-  }
-  if (home.empty() || !fs::path(home).is_absolute())
-    throw Error(ExitCode::CantCreate, std::string("neither ") + xdgVariable + " nor HOME is set");
-  return fs::path(home) / homeRelative;
-}
 
 fs::path defaultSettingsPath() {
   return xdgBaseFolder("XDG_CONFIG_HOME", ".config") / "fishmodel" / "settings.json";

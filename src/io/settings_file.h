@@ -40,10 +40,6 @@ struct LoadedSettings {
   std::string warning;  // empty when the file was fine or missing; otherwise one line naming the file and problem
 };
 
-// An XDG base folder: $<xdgVariable> when it is set to an absolute path (the XDG rule: relative ones are ignored),
-// else $HOME/<homeRelative> (HOME from the password database when unset). Throws fish::Error(CantCreate) naming
-// both when neither can be found. Shared by the settings file and the autosave store.
-std::filesystem::path xdgBaseFolder(const char* xdgVariable, const std::filesystem::path& homeRelative);
 
 // $XDG_CONFIG_HOME/fishmodel/settings.json when XDG_CONFIG_HOME is an absolute path, else
 // $HOME/.config/fishmodel/settings.json (HOME from the password database when unset). Throws

@@ -41,26 +41,9 @@ using test::listDir;
 using test::readText;
 using test::writeText;
 
-// A scratch folder whose name carries this process's id (the tests run in parallel under ctest -j).
-class Scratch {
- public:
-  Scratch() {
-    std::string tmpl =
-        (fs::temp_directory_path() / ("fish_autosave_test_" + std::to_string(::getpid()) + "_XXXXXX")).string();
-    if (!::mkdtemp(tmpl.data())) throw std::runtime_error("mkdtemp failed");
-    m_path = tmpl;
-  }
-  ~Scratch() {
-    std::error_code ec;
-    fs::remove_all(m_path, ec);
-  }
-  Scratch(const Scratch&) = delete;
-  Scratch& operator=(const Scratch&) = delete;
-  const fs::path& path() const { return m_path; }
-
- private:
-  fs::path m_path;
-};
+// A scratch folder (mkdtemp: unique under ctest -j), removed at the end.
+// A scratch folder (mkdtemp: unique under ctest -j), removed at the end.
+using Scratch = test::ScratchDir;
 
 // A real project: the shared coral trout photo with its body scribble and the whole-fish mask as the segmented
 // body (contour and texture derived from it).
@@ -287,9 +270,10 @@ TEST(Autosave, InProcessSessionLifecycle) {
     EXPECT_EQ(listDir(s.folder()), (std::set<std::string>{"lock"}));
     const std::string lock = readText(s.folder() / "lock");
     EXPECT_EQ(lock.rfind("pid " + std::to_string(::getpid()) + "\nstarted ", 0), 0u) << lock;
-    // Another open file description in this same process cannot take the lock either (flock is per open file).
-    EXPECT_TRUE(store.recoverable().empty());
     s.save(test::makeFullProject(), nullptr, metaFor("a"));
+    // Another open file description in this same process cannot take the lock either (flock is per open file):
+    // a saved set of a live session is not offered.
+    EXPECT_TRUE(store.recoverable().empty());
     EXPECT_EQ(listDir(s.folder()), (std::set<std::string>{"lock", "manifest.json", "project-1.fishproj"}));
     s.save(test::makeFishProject(), &coraltroutModel(), metaFor("b"));
     EXPECT_EQ(listDir(s.folder()),

@@ -22,8 +22,8 @@ namespace fs = std::filesystem;
 
 class ScratchDir {
  public:
-  ScratchDir() {
-    std::string tmpl = (fs::temp_directory_path() / "fish_io_test_XXXXXX").string();
+  explicit ScratchDir(const std::string& prefix = "fish_io_test") {
+    std::string tmpl = (fs::temp_directory_path() / (prefix + "_XXXXXX")).string();
     if (!::mkdtemp(tmpl.data())) throw std::runtime_error("mkdtemp failed");
     m_path = tmpl;
   }

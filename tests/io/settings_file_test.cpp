@@ -24,27 +24,8 @@ using test::readText;
 using test::runWithFileSizeLimit;
 using test::writeText;
 
-// A scratch folder whose name carries this process's id (the tests run in parallel under ctest -j).
-class Scratch {
- public:
-  Scratch() {
-    std::string tmpl =
-        (fs::temp_directory_path() / ("fish_settings_test_" + std::to_string(::getpid()) + "_XXXXXX")).string();
-    if (!::mkdtemp(tmpl.data())) throw std::runtime_error("mkdtemp failed");
-    m_path = tmpl;
-  }
-  ~Scratch() {
-    std::error_code ec;
-    fs::remove_all(m_path, ec);
-  }
-  Scratch(const Scratch&) = delete;
-  Scratch& operator=(const Scratch&) = delete;
-  fs::path operator/(const std::string& name) const { return m_path / name; }
-  const fs::path& path() const { return m_path; }
-
- private:
-  fs::path m_path;
-};
+// A scratch folder (mkdtemp: unique under ctest -j), removed at the end.
+using Scratch = test::ScratchDir;
 
 Settings sample() {
   Settings s;
