@@ -202,7 +202,8 @@ int runFit(std::span<const std::string_view> args) {
   if (!a.weights.empty()) a.options.start = loadStartWeights(a.weights, names);
 
   std::unique_ptr<gl::Context> context;
-  gl::preferSingleThreadedRasterizer();  // this process draws nothing but 341x213-sized silhouettes
+  // This process draws nothing but ~80-triangle silhouettes into one R8 framebuffer (at --size, or the mask's size).
+  gl::preferSingleThreadedRasterizer();
   try {
     context = gl::createHeadlessContext();
   } catch (const Error& e) {

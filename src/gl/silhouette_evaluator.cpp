@@ -473,32 +473,33 @@ BodyFitResult fitBodyBlend(const std::vector<const CanonicalModel*>& models, con
     return !cancelled;
   };
   const IterationCallback phaseCallback = [&](int, double e, std::span<const double> w) { return record(e, w); };
+  const std::int64_t startEvaluations = evaluations + 1;  // the facing test and E(w0)
   if (options.iterations == 0) {
     r.weights = uniform;
     r.errors = {std::min(eLeft, eRight)};
     r.evaluationsAt = {evaluations};
   } else if (paper) {
+    r.evaluationsAt = {startEvaluations};
     OptimizeResult o = paperGradientDescent(f, uniform, options.eps, options.step,
-                                            options.iterations < 0 ? 315 : options.iterations, options.callback);
+                                            options.iterations < 0 ? 315 : options.iterations,
+                                            [&](int it, double e, std::span<const double> w) {
+                                              r.evaluationsAt.push_back(evaluations);
+                                              return !options.callback || options.callback(it, e, w);
+                                            });
     r.weights = std::move(o.weights);
     r.errors = std::move(o.errors);
     r.iterations = o.iterations;
     r.cancelled = o.cancelled;
-    // 2 N + 1 evaluations per iteration after the first E (see paperGradientDescent).
-    const std::int64_t per = 2 * static_cast<std::int64_t>(models.size()) + 1;
-    for (std::size_t i = 0; i < r.errors.size(); ++i) r.evaluationsAt.push_back(3 + per * static_cast<std::int64_t>(i));
   } else {
     SimplexDescentOptions so;
     if (options.iterations > 0) so.iterations = options.iterations;
     std::vector<double> w;
     double e = 0.0;
     auto weightsPhase = [&](const SimplexDescentOptions& opt, bool first) {
-      OptimizeResult o = simplexDescent(
-          f, first ? uniform : w, opt,
-          [&](int, double ei, std::span<const double> wi) { return record(ei, wi); });
+      OptimizeResult o = simplexDescent(f, first ? uniform : w, opt, phaseCallback);
       if (first) {  // E(w0) opens the error list
         r.errors.insert(r.errors.begin(), o.errors.front());
-        r.evaluationsAt.insert(r.evaluationsAt.begin(), 3);
+        r.evaluationsAt.insert(r.evaluationsAt.begin(), startEvaluations);
       }
       if (!o.errors.empty() && (first || o.errors.back() < e)) {
         w = std::move(o.weights);

@@ -153,13 +153,19 @@ TEST_F(SilhouetteEvaluatorTest, MatchesCpuRasterizerAndPathsAgree) {
   EXPECT_EQ(cases, 5 * 6 * 4);
 }
 
-// Blended body outlines (the fit's hot path, BodyBlendObjective) against geom's CPU rasterizer of the same outline placed by fish::placeInBox: every differing pixel has its centre within
-// kAmbiguousPx of an outline edge, and the GPU E is within that many pixels of fish::cpuSilhouetteXor.
-TEST_F(SilhouetteEvaluatorTest, BlendedOutlineMatchesGeomRasterizer) {
-  const std::vector<CanonicalModel> models = {
+// Three synthetic fish of different shapes in the canonical layout (built once).
+const std::vector<CanonicalModel>& threeSyntheticModels() {
+  static const std::vector<CanonicalModel> models = {
       toCanonical(fish::test::buildSyntheticFish({0.35, 0.6, 0.12, 0.0})),
       toCanonical(fish::test::buildSyntheticFish({0.25, 0.4, 0.3, 0.2})),
       toCanonical(fish::test::buildSyntheticFish({0.45, 0.7, 0.08, -0.15}))};
+  return models;
+}
+
+// Blended body outlines (the fit's hot path, BodyBlendObjective) against geom's CPU rasterizer of the same outline placed by fish::placeInBox: every differing pixel has its centre within
+// kAmbiguousPx of an outline edge, and the GPU E is within that many pixels of fish::cpuSilhouetteXor.
+TEST_F(SilhouetteEvaluatorTest, BlendedOutlineMatchesGeomRasterizer) {
+  const std::vector<CanonicalModel>& models = threeSyntheticModels();
   const std::vector<const CanonicalModel*> ptrs = {&models[0], &models[1], &models[2]};
   const BodyBlendBasis basis = makeBodyBlendBasis(ptrs);
   std::mt19937 rng(7);
@@ -203,10 +209,7 @@ TEST_F(SilhouetteEvaluatorTest, BlendedOutlineMatchesGeomRasterizer) {
 // Method (b)'s joint alignment: a target drawn from a known blend at a known tilt (CPU rasterizer) is fitted back,
 // weights and tilt; the same fit with the axis held horizontal ends at a higher E.
 TEST_F(SilhouetteEvaluatorTest, JointTiltRecoversAKnownBlendAndTilt) {
-  const std::vector<CanonicalModel> models = {
-      toCanonical(fish::test::buildSyntheticFish({0.35, 0.6, 0.12, 0.0})),
-      toCanonical(fish::test::buildSyntheticFish({0.25, 0.4, 0.3, 0.2})),
-      toCanonical(fish::test::buildSyntheticFish({0.45, 0.7, 0.08, -0.15}))};
+  const std::vector<CanonicalModel>& models = threeSyntheticModels();
   const std::vector<const CanonicalModel*> ptrs = {&models[0], &models[1], &models[2]};
   const std::vector<double> truth = {0.2, 0.5, 0.3};
   for (const double tilt : {3.0, -5.0}) {
@@ -232,6 +235,14 @@ TEST_F(SilhouetteEvaluatorTest, JointTiltRecoversAKnownBlendAndTilt) {
     const BodyFitResult flat = fitBodyBlend(ptrs, target, opt);
     EXPECT_EQ(flat.tiltDegrees, 0.0);
     EXPECT_GT(flat.errors.back(), r.errors.back());
+    // The paper's method costs 2 N + 1 evaluations per iteration after the facing test (2) and E(w0) (1).
+    BodyFitOptions paper;
+    paper.method = std::string(kPaperMethod);
+    paper.iterations = 3;
+    const BodyFitResult p = fitBodyBlend(ptrs, target, paper);
+    EXPECT_EQ(p.evaluationsAt, (std::vector<std::int64_t>{3, 10, 17, 24}));
+    EXPECT_EQ(p.evaluations, 24);
+    EXPECT_EQ(p.tiltDegrees, 0.0);
   }
 }
 
