@@ -55,7 +55,8 @@ pid_t autosavingChild(const fs::path& state, const fs::path& ready, int strokes)
       doc.addStroke(Part::Body, Stroke{StrokeKind::Foreground, 5.0f, {{100.0f + 10 * i, 120.0f}, {300.0f, 125.0f}}});
     autosave.tick(doc, t0 + 2s);
     code = autosave.saveCount() == 1 ? 0 : 3;
-    std::ofstream(ready) << code;
+    std::ofstream(ready.string() + ".tmp") << code;
+    fs::rename(ready.string() + ".tmp", ready);  // whole when the parent sees it
     for (int i = 0; i < 600; ++i) std::this_thread::sleep_for(100ms);
   } catch (...) {
     code = 4;
@@ -63,10 +64,16 @@ pid_t autosavingChild(const fs::path& state, const fs::path& ready, int strokes)
   ::_exit(code);
 }
 
+// True when the child's `ready` file appeared within the timeout and says its autosave worked ("0").
 bool waitForFile(const fs::path& p, std::chrono::seconds timeout) {
   const auto end = std::chrono::steady_clock::now() + timeout;
   while (std::chrono::steady_clock::now() < end) {
-    if (fs::exists(p)) return true;
+    if (fs::exists(p)) {
+      std::ifstream in(p);
+      std::string code;
+      in >> code;
+      return code == "0";
+    }
     std::this_thread::sleep_for(20ms);
   }
   return false;

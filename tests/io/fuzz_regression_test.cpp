@@ -41,7 +41,10 @@ std::span<const std::uint8_t> bytesOf(const std::string& s) {
 // Runs `load` on every regression file of `target`; it returns normally or throws fish::Error(DataErr).
 template <class F>
 void forEachRegression(const std::string& target, F&& load) {
-  for (const fs::path& file : regressionFiles(target)) {
+  const std::vector<fs::path> files = regressionFiles(target);
+  // An empty folder (git keeps none) tests nothing: say so instead of passing.
+  if (files.empty()) GTEST_SKIP() << "no regression inputs in tests/fuzz/regressions/" << target << " yet";
+  for (const fs::path& file : files) {
     SCOPED_TRACE(file.string());
     const std::string bytes = fish::test::slurp(file);
     const ExitCode code = fish::test::codeOf([&] { load(bytes); });
