@@ -4,13 +4,16 @@
 // limit; a per-process scratch folder; and byte snapshots of a folder to prove a command changed nothing.
 #include <fcntl.h>
 #include <pwd.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -23,6 +26,8 @@ struct ChildResult {
   int status = -1;  // exit status, or 128 + signal when the child died of a signal
   int signal = 0;   // the signal that ended it, 0 when it exited
   std::string out, err;
+  long maxRssKb = 0;         // the child's peak resident set (getrusage ru_maxrss of the waited child, KiB)
+  double wallSeconds = 0.0;  // fork to exit
 };
 
 // A fresh folder under the temp dir, unique per test process (ctest runs several at once).
@@ -34,23 +39,34 @@ inline std::filesystem::path freshScratch(const std::string& name) {
   return d;
 }
 
+// How runFishmodel starts its child beyond the arguments.
+struct ChildOptions {
+  bool asNobody = false;     // when running as root, drop to the user "nobody" first (file permissions apply)
+  unsigned seconds = 60;     // wall-time limit (SIGALRM, which then shows as signal 14)
+  std::filesystem::path cwd;  // working folder of the child (default: the caller's)
+  std::string stdoutPath;    // where stdout goes (default: a capture file under scratch, read back into out)
+  std::vector<std::pair<int, rlim_t>> limits;  // setrlimit(resource, {v, v}) in the child, e.g. RLIMIT_FSIZE
+  std::vector<std::pair<std::string, std::string>> env;  // setenv in the child (an empty value unsets)
+};
+
 // Runs FISHMODEL_EXE with `args`, DISPLAY and WAYLAND_DISPLAY unset, stdin /dev/null, stdout and stderr into files
-// under `scratch` (read back and removed), at most `seconds` of wall time (SIGALRM). With `asNobody` and when
-// running as root, the child drops to the user "nobody" first (so file permissions apply to it).
+// under `scratch` (read back and removed), as `opt` says. The peak RSS comes from wait4's rusage.
 inline ChildResult runFishmodel(const std::vector<std::string>& args, const std::filesystem::path& scratch,
-                                bool asNobody = false, unsigned seconds = 60) {
+                                const ChildOptions& opt) {
   const std::filesystem::path o = scratch / ".child_stdout", e = scratch / ".child_stderr";
+  const std::string outTarget = opt.stdoutPath.empty() ? o.string() : opt.stdoutPath;
   std::vector<std::string> argv = {FISHMODEL_EXE};
   argv.insert(argv.end(), args.begin(), args.end());
   std::vector<char*> cargv;
   for (std::string& a : argv) cargv.push_back(a.data());
   cargv.push_back(nullptr);
-  const passwd* nobody = asNobody && ::geteuid() == 0 ? ::getpwnam("nobody") : nullptr;
+  const passwd* nobody = opt.asNobody && ::geteuid() == 0 ? ::getpwnam("nobody") : nullptr;
+  const auto t0 = std::chrono::steady_clock::now();
   const pid_t pid = ::fork();
   if (pid < 0) return {};
   if (pid == 0) {
     const int in = ::open("/dev/null", O_RDONLY);
-    const int out = ::open(o.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0666);
+    const int out = ::open(outTarget.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0666);
     const int err = ::open(e.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0666);
     if (in < 0 || out < 0 || err < 0) ::_exit(120);
     ::dup2(in, 0);
@@ -58,27 +74,49 @@ inline ChildResult runFishmodel(const std::vector<std::string>& args, const std:
     ::dup2(err, 2);
     ::unsetenv("DISPLAY");
     ::unsetenv("WAYLAND_DISPLAY");
+    for (const auto& [k, v] : opt.env) {
+      if (v.empty())
+        ::unsetenv(k.c_str());
+      else
+        ::setenv(k.c_str(), v.c_str(), 1);
+    }
+    if (!opt.cwd.empty() && ::chdir(opt.cwd.c_str()) != 0) ::_exit(123);
     if (nobody && (::setgid(nobody->pw_gid) != 0 || ::setuid(nobody->pw_uid) != 0)) ::_exit(121);
-    ::alarm(seconds);
+    for (const auto& [res, v] : opt.limits) {
+      const rlimit rl{v, v};
+      if (::setrlimit(res, &rl) != 0) ::_exit(124);
+    }
+    ::alarm(opt.seconds);
     ::execv(cargv[0], cargv.data());
     ::_exit(122);
   }
   int st = 0;
   ChildResult r;
-  if (::waitpid(pid, &st, 0) == pid) {
+  rusage ru{};
+  if (::wait4(pid, &st, 0, &ru) == pid) {
     if (WIFEXITED(st)) {
       r.status = WEXITSTATUS(st);
     } else if (WIFSIGNALED(st)) {
       r.signal = WTERMSIG(st);
       r.status = 128 + r.signal;
     }
+    r.maxRssKb = ru.ru_maxrss;
   }
-  r.out = slurp(o);
+  r.wallSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (opt.stdoutPath.empty()) r.out = slurp(o);
   r.err = slurp(e);
   std::error_code ec;
   std::filesystem::remove(o, ec);
   std::filesystem::remove(e, ec);
   return r;
+}
+
+inline ChildResult runFishmodel(const std::vector<std::string>& args, const std::filesystem::path& scratch,
+                                bool asNobody = false, unsigned seconds = 60) {
+  ChildOptions opt;
+  opt.asNobody = asNobody;
+  opt.seconds = seconds;
+  return runFishmodel(args, scratch, opt);
 }
 
 // Every entry below `dir`, by relative path: a file's bytes, "<folder>" for a folder, "<other>" for anything else.
