@@ -14,9 +14,10 @@ enum class ExitCode : int {
   NoInput = 66,    // EX_NOINPUT: input file missing or unreadable
   Unavailable = 69, // EX_UNAVAILABLE: a needed service (a display, a GL driver) is missing
   Software = 70,   // EX_SOFTWARE: internal error (a bug)
+  OsErr = 71,      // EX_OSERR: the system refused a resource (out of memory, cannot start a thread)
   CantCreate = 73, // EX_CANTCREAT: output cannot be written
   IoErr = 74,      // EX_IOERR: write failed part way
-  Cancelled = 75,  // EX_TEMPFAIL: the user cancelled long work
+  Cancelled = 75,  // EX_TEMPFAIL: the user cancelled long work, or a lock was not granted in time (retry)
 };
 
 class Error : public std::runtime_error {

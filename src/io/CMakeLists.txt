@@ -5,6 +5,7 @@ add_library(fish_io STATIC
   autosave.cpp
   base64.cpp
   file_util.cpp
+  folder_lock.cpp
   json_util.cpp
   model_database.cpp
   morph_export.cpp
@@ -12,6 +13,7 @@ add_library(fish_io STATIC
   project_file.cpp
   segmentation_outputs.cpp
   settings_file.cpp
+  staged_folder.cpp
   sha256.cpp
   tinygltf_impl.cpp)
 target_link_libraries(fish_io PUBLIC fish_geom PRIVATE fish_seg nlohmann_json::nlohmann_json fish_warnings)

@@ -3,11 +3,20 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <string_view>
 
 namespace fish::io {
 
 // The path as UTF-8-ish text for one-line messages: control characters (a newline in a file name) become '?'.
 std::string displayPath(const std::filesystem::path& path);
+
+// True when `s` is well-formed UTF-8 (no overlong forms, surrogates or code points past U+10FFFF) without control
+// characters (C0, DEL): text that can be shown on one line and written as JSON as it is.
+bool isPrintableUtf8(std::string_view s);
+
+// errno values from creating a file that mean "this place cannot take new files" (ExitCode::CantCreate, 73) rather
+// than "the device failed" (IoErr, 74): EACCES, EPERM, EROFS, ENOENT, ENOTDIR, EISDIR, ENAMETOOLONG, ELOOP.
+bool errnoMeansCantCreate(int err);
 
 // Whole contents of a regular file. Throws fish::Error: NoInput when it is missing, not a regular file or
 // unreadable; DataErr when it is larger than maxBytes (checked before reading, and again while reading in case the

@@ -2,6 +2,8 @@
 #include "model_database.h"
 
 #include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -10,6 +12,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <map>
+#include <optional>
 #include <system_error>
 
 #include <nlohmann/json.hpp>
@@ -17,6 +20,7 @@
 #include "geom/error.h"
 #include "io/atomic_file.h"
 #include "io/file_util.h"
+#include "io/folder_lock.h"
 #include "io/json_util.h"
 #include "io/model_file.h"
 #include "io/sha256.h"
@@ -29,6 +33,7 @@ namespace {
 
 constexpr int kIndexVersion = 1;
 constexpr const char* kIndexName = "index.json";
+constexpr const char* kLockName = ".lock";
 constexpr std::uint64_t kMaxIndexBytes = std::uint64_t{64} << 20;
 constexpr std::size_t kMaxNameLength = 64;
 
@@ -45,7 +50,12 @@ struct FileStat {
   fs::path file;
   std::uint64_t size = 0;
   std::int64_t mtimeNs = 0;
+  std::int64_t ctimeNs = 0;
+  std::uint64_t inode = 0;
+  bool readable = true;
 };
+
+std::int64_t nanoseconds(const timespec& t) { return std::int64_t(t.tv_sec) * 1'000'000'000 + t.tv_nsec; }
 
 std::vector<FileStat> scanFolder(const fs::path& folder) {
   std::vector<FileStat> out;
@@ -56,43 +66,82 @@ std::vector<FileStat> scanFolder(const fs::path& folder) {
     if (ec) throw Error(ExitCode::NoInput, displayPath(folder) + ": cannot list the folder: " + ec.message());
     const fs::path p = it->path();
     const std::string fname = p.filename().string();
-    // Hidden files include writeFileAtomic's temporaries (".<name>.tmp-...").
-    if (fname.empty() || fname[0] == '.' || p.extension() != ".glb") continue;
-    std::error_code e2;
-    if (!it->is_regular_file(e2)) continue;
+    // Hidden files include writeFileAtomic's temporaries (".<name>.tmp-...") and the lock file. A name that is not
+    // printable UTF-8 could be neither shown on one line nor written as JSON: not a model of the database.
+    if (fname.empty() || fname[0] == '.' || p.extension() != ".glb" || !isPrintableUtf8(fname)) continue;
+    struct stat st {};
+    if (::stat(p.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) continue;  // vanished meanwhile, or not a file
     FileStat s;
     s.name = p.stem().string();
-    s.file = fs::absolute(p, e2);
-    s.size = it->file_size(e2);
-    if (e2) continue;  // vanished meanwhile
-    const auto t = it->last_write_time(e2);
-    if (e2) continue;
-    s.mtimeNs = std::chrono::duration_cast<std::chrono::nanoseconds>(t.time_since_epoch()).count();
+    s.file = folder / fname;  // the folder is absolute
+    s.size = static_cast<std::uint64_t>(st.st_size);
+    // The filesystem clock's epoch, as fs::last_write_time gives it (the index of earlier versions holds these).
+    const std::chrono::system_clock::time_point written(
+        std::chrono::duration_cast<std::chrono::system_clock::duration>(std::chrono::nanoseconds(nanoseconds(st.st_mtim))));
+    s.mtimeNs = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                    fs::file_time_type::clock::from_sys(written).time_since_epoch())
+                    .count();
+    s.ctimeNs = nanoseconds(st.st_ctim);
+    s.inode = static_cast<std::uint64_t>(st.st_ino);
+    s.readable = ::access(p.c_str(), R_OK) == 0;
     out.push_back(std::move(s));
   }
   std::sort(out.begin(), out.end(), [](const FileStat& a, const FileStat& b) { return a.name < b.name; });
   return out;
 }
 
-// Reads and checks one file: fins, or broken with the loader's message.
-ModelEntry inspect(const FileStat& s) {
+ModelEntry entryOf(const FileStat& s) {
   ModelEntry e;
   e.name = s.name;
   e.file = s.file;
   e.size = s.size;
   e.mtimeNs = s.mtimeNs;
+  e.ctimeNs = s.ctimeNs;
+  e.inode = s.inode;
+  return e;
+}
+
+// Reads one file: its bytes, or a broken + unreadable entry with the reader's message.
+std::optional<std::string> readModelFile(const FileStat& s, ModelEntry& e) {
   try {
-    const std::string bytes = readFileLimited(s.file, kMaxModelFileBytes);
-    const auto span = std::span(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size());
-    e.sha256 = sha256Hex(span);
-    const FishModel m = decodeModelGlb(span, displayPath(s.file));
+    return readFileLimited(s.file, kMaxModelFileBytes);
+  } catch (const Error& err) {
+    e.broken = true;
+    e.unreadable = err.code() == ExitCode::NoInput;  // too large (DataErr) stays broken until it changes
+    e.error = detail::sanitizeLine(err.what());
+    e.fins.clear();
+    return std::nullopt;
+  }
+}
+
+// Checks one file's bytes: fins, or broken with the loader's message.
+void inspectBytes(const std::string& bytes, ModelEntry& e) {
+  const auto span = std::span(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size());
+  e.sha256 = sha256Hex(span);
+  e.fins.clear();
+  e.broken = false;
+  e.unreadable = false;
+  e.error.clear();
+  try {
+    const FishModel m = decodeModelGlb(span, displayPath(e.file));
     for (const FinModel& f : m.fins) e.fins.push_back(f.kind);
   } catch (const Error& err) {
     e.broken = true;
     e.error = detail::sanitizeLine(err.what());
     e.fins.clear();
   }
+}
+
+ModelEntry inspect(const FileStat& s) {
+  ModelEntry e = entryOf(s);
+  if (const std::optional<std::string> bytes = readModelFile(s, e)) inspectBytes(*bytes, e);
   return e;
+}
+
+// The entry may be kept as the index has it: the same file, unchanged, as readable as it was.
+bool unchanged(const ModelEntry& e, const FileStat& s) {
+  return e.name == s.name && e.size == s.size && e.mtimeNs == s.mtimeNs && e.ctimeNs == s.ctimeNs &&
+         e.inode == s.inode && e.unreadable == !s.readable;
 }
 
 nlohmann::json toJson(const std::vector<ModelEntry>& entries) {
@@ -104,9 +153,12 @@ nlohmann::json toJson(const std::vector<ModelEntry>& entries) {
                       {"file", e.file.filename().string()},
                       {"size", e.size},
                       {"mtime_ns", e.mtimeNs},
+                      {"ctime_ns", e.ctimeNs},
+                      {"inode", e.inode},
                       {"sha256", e.sha256},
                       {"fins", fins},
-                      {"error", e.broken ? nlohmann::json(e.error) : nlohmann::json(nullptr)}});
+                      {"error", e.broken ? nlohmann::json(e.error) : nlohmann::json(nullptr)},
+                      {"unreadable", e.unreadable}});
   }
   return {{"version", kIndexVersion}, {"models", models}};
 }
@@ -125,9 +177,13 @@ bool fromJson(const std::string& text, const fs::path& folder, std::vector<Model
       e.name = m.at("name").get<std::string>();
       const std::string file = m.at("file").get<std::string>();
       if (file != e.name + ".glb" || file.find('/') != std::string::npos) return false;
-      e.file = fs::absolute(folder / file);
+      e.file = folder / file;  // the folder is absolute
       e.size = m.at("size").get<std::uint64_t>();
       e.mtimeNs = m.at("mtime_ns").get<std::int64_t>();
+      // Missing in indexes of earlier versions: 0, so the entry is re-hashed once.
+      e.ctimeNs = m.value("ctime_ns", std::int64_t{0});
+      e.inode = m.value("inode", std::uint64_t{0});
+      e.unreadable = m.value("unreadable", false);
       e.sha256 = m.at("sha256").get<std::string>();
       for (const nlohmann::json& f : m.at("fins")) {
         const auto p = parsePart(f.get<std::string>());
@@ -174,49 +230,112 @@ std::string sanitizeModelName(const std::string& text) {
 ModelDatabase::ModelDatabase(fs::path folder, bool create) : m_folder(std::move(folder)) {
   std::error_code ec;
   const std::string shown = displayPath(m_folder);
-  if (!fs::exists(m_folder, ec)) {
+  struct stat st {};
+  if (::stat(m_folder.c_str(), &st) != 0) {
+    const int err = errno;
+    if (err != ENOENT)
+      throw Error(create ? ExitCode::CantCreate : ExitCode::NoInput,
+                  shown + ": cannot open the model database folder: " + std::strerror(err));
     if (!create) throw Error(ExitCode::NoInput, shown + ": no such model database folder");
     fs::create_directories(m_folder, ec);
     if (ec) throw Error(ExitCode::CantCreate, shown + ": cannot create the model database folder: " + ec.message());
+    if (::stat(m_folder.c_str(), &st) != 0)
+      throw Error(ExitCode::CantCreate, shown + ": cannot create the model database folder: " + std::strerror(errno));
   }
-  if (!fs::is_directory(m_folder, ec)) throw Error(ExitCode::CantCreate, shown + ": not a folder");
-  m_folder = fs::absolute(m_folder, ec);
+  if (!S_ISDIR(st.st_mode)) throw Error(ExitCode::CantCreate, shown + ": not a folder");
+  fs::path abs = fs::absolute(m_folder, ec);
+  if (ec) throw Error(ExitCode::NoInput, shown + ": cannot open the model database folder: " + ec.message());
+  m_folder = std::move(abs);
   refresh();
+}
+
+bool ModelDatabase::removeIfEmpty(const fs::path& folder) {
+  const fs::path lockFile = folder / kLockName;
+  const int fd = ::open(lockFile.c_str(), O_RDWR | O_NOFOLLOW | O_CLOEXEC);
+  if (fd < 0) return false;
+  bool removed = false;
+  if (::flock(fd, LOCK_EX | LOCK_NB) == 0) {
+    std::error_code ec;
+    bool onlyOurs = true;
+    for (fs::directory_iterator it(folder, ec), end; !ec && it != end; it.increment(ec)) {
+      const std::string n = it->path().filename().string();
+      if (n != kLockName && n != kIndexName) onlyOurs = false;
+    }
+    if (!ec && onlyOurs) {
+      ::unlink((folder / kIndexName).c_str());
+      ::unlink(lockFile.c_str());
+      removed = ::rmdir(folder.c_str()) == 0;
+    }
+  }
+  ::close(fd);
+  return removed;
+}
+
+FolderLock ModelDatabase::lock(bool exclusive) const {
+  return FolderLock::onFile(m_folder / kLockName, exclusive ? FolderLock::Mode::Exclusive : FolderLock::Mode::Shared);
 }
 
 bool ModelDatabase::indexMatchesFolder() {
   const std::vector<FileStat> files = scanFolder(m_folder);
   if (files.size() != m_entries.size()) return false;
-  for (std::size_t i = 0; i < files.size(); ++i) {
-    const ModelEntry& e = m_entries[i];
-    if (files[i].name != e.name || files[i].size != e.size || files[i].mtimeNs != e.mtimeNs) return false;
-  }
+  for (std::size_t i = 0; i < files.size(); ++i)
+    if (!unchanged(m_entries[i], files[i])) return false;
   return true;
 }
 
 void ModelDatabase::rebuild() {
-  // Keep what is still valid of the old entries (same file, size, mtime); re-read only what changed.
+  // Keep what is still valid of the old entries; re-read only what changed.
   std::map<std::string, ModelEntry> old;
   for (ModelEntry& e : m_entries) old.emplace(e.name, std::move(e));
   std::vector<ModelEntry> fresh;
   for (const FileStat& s : scanFolder(m_folder)) {
     const auto it = old.find(s.name);
-    if (it != old.end() && it->second.size == s.size && it->second.mtimeNs == s.mtimeNs) {
-      it->second.file = s.file;
-      fresh.push_back(std::move(it->second));
-    } else {
+    if (it == old.end()) {
       fresh.push_back(inspect(s));
+      continue;
     }
+    ModelEntry& was = it->second;
+    if (unchanged(was, s)) {
+      was.file = s.file;
+      fresh.push_back(std::move(was));
+      continue;
+    }
+    ModelEntry e = entryOf(s);
+    const std::optional<std::string> bytes = readModelFile(s, e);
+    if (!bytes) {
+      fresh.push_back(std::move(e));
+      continue;
+    }
+    // Same size and mtime but a new inode or ctime (replaced in place, mtime put back; a chmod): the content hash
+    // decides whether the old entry still describes the file.
+    if (!was.unreadable && was.size == s.size && was.mtimeNs == s.mtimeNs &&
+        sha256Hex(std::string_view(*bytes)) == was.sha256) {
+      e.sha256 = was.sha256;
+      e.fins = was.fins;
+      e.broken = was.broken;
+      e.error = was.error;
+    } else {
+      inspectBytes(*bytes, e);
+    }
+    fresh.push_back(std::move(e));
   }
   m_entries = std::move(fresh);
 }
 
-void ModelDatabase::writeIndex() { writeFileAtomic(m_folder / kIndexName, toJson(m_entries).dump(1) + "\n"); }
+void ModelDatabase::writeIndex() {
+  writeFileAtomic(m_folder / kIndexName, toJson(m_entries).dump(1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
+}
 
 void ModelDatabase::refresh() {
+  const FolderLock held = lock(false);
+  refreshLocked();
+}
+
+void ModelDatabase::refreshLocked() {
+  bool parsedOk = true;
   if (!m_loaded) {
     m_entries.clear();
-    bool parsedOk = false;
+    parsedOk = false;
     try {
       const std::string text = readFileLimited(m_folder / kIndexName, kMaxIndexBytes);
       std::vector<ModelEntry> parsed;
@@ -230,21 +349,13 @@ void ModelDatabase::refresh() {
       // Missing or unreadable index: rebuilt below.
     }
     m_loaded = true;
-    if (!parsedOk || !indexMatchesFolder()) {
-      rebuild();
-      try {
-        writeIndex();
-      } catch (const Error&) {
-        // A read-only database still lists; the index is only a cache.
-      }
-    }
-    return;
   }
-  if (!indexMatchesFolder()) {
+  if (!parsedOk || !indexMatchesFolder()) {
     rebuild();
     try {
       writeIndex();
     } catch (const Error&) {
+      // A read-only database still lists; the index is only a cache.
     }
   }
 }
@@ -256,8 +367,8 @@ const std::vector<ModelEntry>& ModelDatabase::list() {
 
 std::string ModelDatabase::uniqueName(const std::string& base, bool explicitName) {
   auto taken = [&](const std::string& n) {
-    std::error_code ec;
-    if (fs::exists(m_folder / (n + ".glb"), ec)) return true;
+    struct stat st {};
+    if (::lstat((m_folder / (n + ".glb")).c_str(), &st) == 0) return true;
     return std::any_of(m_entries.begin(), m_entries.end(), [&](const ModelEntry& e) { return e.name == n; });
   };
   if (explicitName) {
@@ -276,62 +387,74 @@ std::string ModelDatabase::uniqueName(const std::string& base, bool explicitName
   }
 }
 
+std::string ModelDatabase::store(std::span<const std::uint8_t> bytes, const std::string& base, bool explicitName) {
+  const FolderLock held = lock(true);
+  refreshLocked();
+  for (;;) {
+    const std::string n = uniqueName(base, explicitName);
+    // Never over an existing file: one that appeared since uniqueName looked (copied in by hand) keeps its place.
+    if (writeFileAtomicNoReplace(m_folder / (n + ".glb"), bytes)) {
+      refreshLocked();
+      return n;
+    }
+    if (explicitName) usage("a model named " + detail::quote(n) + " already exists");
+  }
+}
+
 std::string ModelDatabase::add(const fs::path& glb, const std::string& name) {
-  refresh();
+  // Read and checked before the lock: other processes wait only for the write.
   const std::string bytes = readFileLimited(glb, kMaxModelFileBytes);
   const auto span = std::span(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size());
   (void)decodeModelGlb(span, displayPath(glb));  // refuse what would be listed broken
-  const std::string n = name.empty() ? uniqueName(glb.stem().string(), false) : uniqueName(name, true);
-  writeFileAtomic(m_folder / (n + ".glb"), span);
-  refresh();
-  return n;
+  if (!name.empty()) return store(span, name, true);
+  return store(span, glb.stem().string(), false);
 }
 
 std::string ModelDatabase::addModel(const FishModel& model, const std::string& name) {
-  refresh();
-  const std::string n = name.empty() ? uniqueName("model", false) : uniqueName(name, true);
-  saveModel(model, m_folder / (n + ".glb"));
-  refresh();
-  return n;
+  const std::vector<std::uint8_t> bytes = encodeModelGlb(model, bodyMesh(model), finMeshes(model));
+  if (!name.empty()) return store(bytes, name, true);
+  return store(bytes, "model", false);
 }
 
 void ModelDatabase::remove(const std::string& name) {
-  refresh();
+  const FolderLock held = lock(true);
+  refreshLocked();
   const auto it = std::find_if(m_entries.begin(), m_entries.end(), [&](const ModelEntry& e) { return e.name == name; });
   if (it == m_entries.end()) usage("no model named " + detail::quote(name) + " in the database");
-  std::error_code ec;
-  fs::remove(it->file, ec);
-  if (ec) throw Error(ExitCode::IoErr, displayPath(it->file) + ": cannot remove: " + ec.message());
+  if (::unlink(it->file.c_str()) != 0 && errno != ENOENT)
+    throw Error(ExitCode::IoErr, displayPath(it->file) + ": cannot remove: " + std::strerror(errno));
   syncFolder(m_folder);  // the unlink survives a crash before the index is rewritten
-  refresh();
+  refreshLocked();
 }
 
 void ModelDatabase::rename(const std::string& from, const std::string& to) {
-  refresh();
+  const FolderLock held = lock(true);
+  refreshLocked();
   const auto it = std::find_if(m_entries.begin(), m_entries.end(), [&](const ModelEntry& e) { return e.name == from; });
   if (it == m_entries.end()) usage("no model named " + detail::quote(from) + " in the database");
   if (from == to) return;
   const std::string n = uniqueName(to, true);
   const fs::path dest = m_folder / (n + ".glb");
-  // RENAME_NOREPLACE: a file that appeared under the new name since uniqueName looked is never overwritten.
-  if (::renameat2(AT_FDCWD, it->file.c_str(), AT_FDCWD, dest.c_str(), RENAME_NOREPLACE) != 0) {
-    const int err = errno;
+  // No-replace: a file that appeared under the new name since uniqueName looked is never overwritten.
+  if (const int err = renameNoReplace(it->file, dest)) {
     if (err == EEXIST) usage("a model named " + detail::quote(n) + " already exists");
     throw Error(ExitCode::IoErr, displayPath(it->file) + ": cannot rename: " + std::strerror(err));
   }
   syncFolder(m_folder);
-  refresh();
+  refreshLocked();
 }
 
 FishModel ModelDatabase::load(const std::string& name) {
-  refresh();
+  const FolderLock held = lock(false);
+  refreshLocked();
   const auto it = std::find_if(m_entries.begin(), m_entries.end(), [&](const ModelEntry& e) { return e.name == name; });
   if (it == m_entries.end()) usage("no model named " + detail::quote(name) + " in the database");
   return loadModel(it->file);
 }
 
 std::vector<ModelDatabase::Loaded> ModelDatabase::loadAll() {
-  refresh();
+  const FolderLock held = lock(false);
+  refreshLocked();
   std::vector<Loaded> out;
   for (const ModelEntry& e : m_entries) {
     if (e.broken) continue;

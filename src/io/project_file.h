@@ -13,6 +13,7 @@
 // none); the top-level fields are required. Unknown fields and part names are errors, not ignored.
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "geom/project.h"
 
@@ -32,11 +33,13 @@ void saveProject(const Project& project, const std::filesystem::path& path);  //
 Project loadProject(const std::filesystem::path& path);
 
 // Writes the `segment` outputs into `dir` (created if missing): NAME_mask.png, NAME_texture.png per segmented part
-// and contours.json ({"parts": {"name": [[x, y], ...]}}). Each file is written atomically.
+// and contours.json ({"parts": {"name": [[x, y], ...]}}), all together (io::writeFilesTogether, staged_folder.h).
 // Masks are 8-bit 1-channel PNGs (255 inside), textures RGBA PNGs, both at photo size; contour points are photo
 // pixels. A segmented part without a stored texture or contour gets one derived from its mask. Throws CantCreate
-// when `dir` cannot be created, IoErr/CantCreate from the writes; on any failure the files (and folders) this call
-// created are removed again, so no partial output is left behind.
+// when `dir` cannot be created, IoErr/CantCreate from the writes; on any failure `dir` holds exactly what it held
+// before (old files with their old bytes, no new file, no new folder).
 void writeSegmentationOutputs(const Project& project, const std::filesystem::path& dir);
+// The file names writeSegmentationOutputs writes for `parts` (for io::checkOutputFolder before any work).
+std::vector<std::string> segmentationOutputNames(const std::vector<Part>& parts);
 
 }  // namespace fish::io

@@ -12,6 +12,9 @@ fish_add_gtest(io_project_file_test SOURCES project_file_test.cpp
   LIBS fish_io fish_seg fish_geom nlohmann_json::nlohmann_json LABELS io)
 fish_add_gtest(io_segmentation_outputs_test SOURCES segmentation_outputs_test.cpp
   LIBS fish_io fish_seg fish_geom nlohmann_json::nlohmann_json LABELS io)
+# Outputs that appear together (segment): a failure injected at every step of the commit.
+fish_add_gtest(io_staged_folder_test SOURCES staged_folder_test.cpp
+  LIBS fish_io fish_geom LABELS io)
 
 # Model files (.glb): round trips, the bad-file catalogue, atomic saves.
 fish_add_gtest(model_file_tests SOURCES model_file_test.cpp

@@ -200,5 +200,100 @@ TEST(AtomicFile, NextSaveRemovesTemporariesOfDeadWriters) {
   EXPECT_EQ(removeStaleTemps(dir.path(), "other.glb"), 0u);
 }
 
+// An existing destination that is not a regular file (FIFO, socket, device) is never replaced (issue 8, class 5).
+TEST(AtomicFile, NonRegularDestinationIsRefusedAndKept) {
+  ScratchDir dir;
+  ASSERT_EQ(::mkfifo((dir / "fifo").c_str(), 0644), 0);
+  expectError([&] { writeFileAtomic(dir / "fifo", std::string_view("x")); }, ExitCode::CantCreate,
+              {(dir / "fifo").string(), "exists and is not a regular file"});
+  struct stat st {};
+  ASSERT_EQ(::lstat((dir / "fifo").c_str(), &st), 0);
+  EXPECT_TRUE(S_ISFIFO(st.st_mode));
+  expectError([&] { checkOutputFile(dir / "fifo"); }, ExitCode::CantCreate, "exists and is not a regular file");
+  EXPECT_EQ(listDir(dir.path()), std::set<std::string>{"fifo"});
+}
+
+// A link is followed: its target gets the new bytes (atomically, in the target's folder) and the link stays.
+TEST(AtomicFile, SymbolicLinkDestinationReplacesItsTarget) {
+  ScratchDir dir;
+  std::filesystem::create_directory(dir / "real");
+  writeText(dir / "real" / "v1.txt", "old");
+  std::filesystem::create_symlink("real/v1.txt", dir / "latest.txt");
+  std::filesystem::create_symlink("latest.txt", dir / "chain.txt");
+  writeFileAtomic(dir / "chain.txt", std::string_view("new"));
+  EXPECT_EQ(readText(dir / "real" / "v1.txt"), "new");
+  EXPECT_TRUE(std::filesystem::is_symlink(dir / "latest.txt"));
+  EXPECT_TRUE(std::filesystem::is_symlink(dir / "chain.txt"));
+  EXPECT_EQ(listDir(dir / "real"), std::set<std::string>{"v1.txt"});
+  EXPECT_EQ(checkOutputFile(dir / "chain.txt"), std::filesystem::canonical(dir / "real" / "v1.txt"));
+  // Dangling and looping links are refused, left as they are.
+  std::filesystem::create_symlink("missing/file", dir / "dangling");
+  expectError([&] { writeFileAtomic(dir / "dangling", std::string_view("x")); }, ExitCode::CantCreate,
+              {"symbolic link to a missing file"});
+  std::filesystem::create_symlink("loop2", dir / "loop1");
+  std::filesystem::create_symlink("loop1", dir / "loop2");
+  expectError([&] { writeFileAtomic(dir / "loop1", std::string_view("x")); }, ExitCode::CantCreate,
+              {"symbolic link loop", std::strerror(ELOOP)});
+  EXPECT_TRUE(std::filesystem::is_symlink(dir / "dangling"));
+  EXPECT_TRUE(std::filesystem::is_symlink(dir / "loop1"));
+}
+
+TEST(AtomicFile, NameTooLongIsCantCreate) {
+  ScratchDir dir;
+  expectError([&] { writeFileAtomic(dir / std::string(300, 'n'), std::string_view("x")); }, ExitCode::CantCreate,
+              {"name too long", std::strerror(ENAMETOOLONG)});
+  EXPECT_TRUE(listDir(dir.path()).empty());
+}
+
+// No-replace writes: a taken name (file, link, even dangling) is left alone and false returned, no temporary left.
+TEST(AtomicFile, NoReplaceNeverReplaces) {
+  ScratchDir dir;
+  const std::string_view text = "new";
+  const auto span = std::span(reinterpret_cast<const std::uint8_t*>(text.data()), text.size());
+  EXPECT_TRUE(writeFileAtomicNoReplace(dir / "a", span));
+  EXPECT_EQ(readText(dir / "a"), "new");
+  writeText(dir / "b", "old");
+  EXPECT_FALSE(writeFileAtomicNoReplace(dir / "b", span));
+  EXPECT_EQ(readText(dir / "b"), "old");
+  std::filesystem::create_symlink("nowhere", dir / "c");
+  EXPECT_FALSE(writeFileAtomicNoReplace(dir / "c", span));
+  EXPECT_EQ(listDir(dir.path()), (std::set<std::string>{"a", "b", "c"}));
+}
+
+// Both paths of renameNoReplace: the flag, and link()+unlink() (what runs where the file system refuses the flag).
+TEST(AtomicFile, RenameNoReplaceByFlagAndByLink) {
+  ScratchDir dir;
+  for (auto rename : {&renameNoReplace, &detail::renameNoReplaceByLink}) {
+    writeText(dir / "from", "moving");
+    writeText(dir / "taken", "kept");
+    EXPECT_EQ(rename(dir / "from", dir / "taken"), EEXIST);
+    EXPECT_EQ(readText(dir / "taken"), "kept");
+    EXPECT_EQ(readText(dir / "from"), "moving");
+    EXPECT_EQ(rename(dir / "from", dir / "free"), 0);
+    EXPECT_EQ(readText(dir / "free"), "moving");
+    EXPECT_EQ(listDir(dir.path()), (std::set<std::string>{"free", "taken"}));
+    std::filesystem::remove(dir / "free");
+    std::filesystem::remove(dir / "taken");
+  }
+}
+
+// Writers racing for one name with no-replace: exactly one wins, the others see it taken.
+TEST(AtomicFile, NoReplaceRaceHasOneWinner) {
+  ScratchDir dir;
+  constexpr int kThreads = 8;
+  std::atomic<int> wins{0};
+  std::vector<std::thread> threads;
+  for (int i = 0; i < kThreads; ++i)
+    threads.emplace_back([&, i] {
+      const std::string text = "writer " + std::to_string(i);
+      const auto span = std::span(reinterpret_cast<const std::uint8_t*>(text.data()), text.size());
+      if (writeFileAtomicNoReplace(dir / "one", span)) ++wins;
+    });
+  for (std::thread& t : threads) t.join();
+  EXPECT_EQ(wins.load(), 1);
+  EXPECT_EQ(readText(dir / "one").rfind("writer ", 0), 0u);
+  EXPECT_EQ(listDir(dir.path()), std::set<std::string>{"one"});
+}
+
 }  // namespace
 }  // namespace fish::io

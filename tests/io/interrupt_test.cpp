@@ -259,7 +259,7 @@ std::vector<std::string> expectConsistentDb(const fs::path& db, const std::vecto
     EXPECT_FALSE(e.broken) << e.name << ": " << e.error;
     EXPECT_NO_THROW((void)d.load(e.name)) << e.name;
   }
-  std::set<std::string> files = {"index.json"};
+  std::set<std::string> files = {"index.json", ".lock"};  // .lock: the database's flock file (issue 8)
   for (const std::string& n : listed) files.insert(n + ".glb");
   expectOnlyHiddenLeftovers(db, files);
   return listed;
@@ -334,7 +334,7 @@ TEST(Interrupt, DatabaseKilledAtRandomMoments) {
         {"a", "b", "c"}, {"a", "b", "c", "d"}, {"a", "b", "c", "e"}};
     EXPECT_NE(std::find(states.begin(), states.end(), listed), states.end()) << ::testing::PrintToString(listed);
     for (const ModelEntry& e : d.list()) EXPECT_FALSE(e.broken) << e.name << ": " << e.error;
-    std::set<std::string> files = {"index.json"};
+    std::set<std::string> files = {"index.json", ".lock"};  // .lock: the database's flock file (issue 8)
     for (const std::string& n : listed) files.insert(n + ".glb");
     const int left = expectOnlyHiddenLeftovers(db, files);
     EXPECT_LE(left, 1);

@@ -1,6 +1,10 @@
 // The model database: add/list/remove/rename, names, the index cache (missing, stale, unparsable), broken files.
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -10,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "geom/error.h"
+#include "io/file_util.h"
 #include "io/model_database.h"
 #include "io/model_file.h"
 #include "io_test_model.h"
@@ -210,6 +215,123 @@ TEST_F(ModelDatabaseTest, DefaultPath) {
     setenv("XDG_DATA_HOME", keepXdg.c_str(), 1);
   else
     unsetenv("XDG_DATA_HOME");
+}
+
+// Issue 8, class 7: size and mtime are not enough. A model replaced in place by other bytes of the same size, its
+// mtime put back, is re-read (its ctime changed); the same bytes rewritten keep their entry (the hash matches).
+TEST_F(ModelDatabaseTest, InPlaceReplacementWithTheOldMtimeIsDetected) {
+  {
+    ModelDatabase d(db());
+    d.add(sample, "a");
+    d.add(plain, "b");
+  }
+  auto rewrite = [&](const fs::path& p, const std::string& bytes) {
+    struct stat st {};
+    ASSERT_EQ(::stat(p.c_str(), &st), 0);
+    writeText(p, bytes);
+    const timespec times[2] = {st.st_atim, st.st_mtim};
+    ASSERT_EQ(::utimensat(AT_FDCWD, p.c_str(), times, 0), 0);
+  };
+  const std::string aBytes = readText(db() / "a.glb");
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));  // a ctime the index cannot already hold
+  rewrite(db() / "a.glb", aBytes);
+  rewrite(db() / "b.glb", std::string(fs::file_size(db() / "b.glb"), 'x'));
+  ModelDatabase d(db());
+  const std::vector<ModelEntry>& l = d.list();
+  ASSERT_EQ(l.size(), 2u);
+  EXPECT_FALSE(l[0].broken) << l[0].error;
+  EXPECT_EQ(l[0].fins.size(), model.fins.size());
+  EXPECT_TRUE(l[1].broken);
+  EXPECT_FALSE(l[1].unreadable);
+  // The index now holds the new ctime, so a second open trusts it again.
+  const nlohmann::json idx = nlohmann::json::parse(readText(db() / "index.json"));
+  struct stat st {};
+  ASSERT_EQ(::stat((db() / "b.glb").c_str(), &st), 0);
+  EXPECT_EQ(idx["models"][1]["ctime_ns"], std::int64_t(st.st_ctim.tv_sec) * 1000000000 + st.st_ctim.tv_nsec);
+  EXPECT_EQ(idx["models"][1]["inode"], std::uint64_t(st.st_ino));
+  EXPECT_TRUE(idx["models"][1]["error"].is_string());
+}
+
+// An index of an earlier version (no ctime_ns, inode, unreadable) is taken, re-hashed once and rewritten.
+TEST_F(ModelDatabaseTest, IndexWithoutCtimeFieldsIsUpgraded) {
+  {
+    ModelDatabase d(db());
+    d.add(sample, "a");
+  }
+  nlohmann::json idx = nlohmann::json::parse(readText(db() / "index.json"));
+  for (nlohmann::json& m : idx["models"]) {
+    m.erase("ctime_ns");
+    m.erase("inode");
+    m.erase("unreadable");
+  }
+  writeText(db() / "index.json", idx.dump());
+  ModelDatabase d(db());
+  ASSERT_EQ(d.list().size(), 1u);
+  EXPECT_FALSE(d.list()[0].broken);
+  EXPECT_TRUE(nlohmann::json::parse(readText(db() / "index.json"))["models"][0].contains("ctime_ns"));
+}
+
+// An unreadable model is listed broken (and again readable, fine). Root reads everything: skipped there (the CLI
+// catalogue runs this case as "nobody").
+TEST_F(ModelDatabaseTest, UnreadableModelIsListedBroken) {
+  if (::geteuid() == 0) GTEST_SKIP() << "root reads files without permission; bad_input_tests covers this as nobody";
+  ModelDatabase d(db());
+  d.add(sample, "a");
+  fs::permissions(db() / "a.glb", fs::perms::none);
+  ASSERT_EQ(d.list().size(), 1u);
+  EXPECT_TRUE(d.list()[0].broken);
+  EXPECT_TRUE(d.list()[0].unreadable);
+  fs::permissions(db() / "a.glb", fs::perms::owner_read | fs::perms::owner_write);
+  EXPECT_FALSE(ModelDatabase(db()).list()[0].broken);
+}
+
+// Issue 8, class 14: a file whose name is not printable UTF-8 is not a model of the database, and nothing throws.
+TEST_F(ModelDatabaseTest, NamesThatAreNotUtf8AreSkipped) {
+  ModelDatabase d(db());
+  d.add(sample, "a");
+  fs::copy_file(sample, db() / "\xff\xfe.glb");
+  fs::copy_file(sample, db() / "tab\there.glb");
+  fs::copy_file(sample, db() / "caf\xc3\xa9.glb");  // valid UTF-8: listed
+  const std::vector<ModelEntry>& l = d.list();
+  ASSERT_EQ(l.size(), 2u);
+  EXPECT_EQ(l[0].name, "a");
+  EXPECT_EQ(l[1].name, "caf\xc3\xa9");
+  EXPECT_EQ(d.loadAll().size(), 2u);
+  EXPECT_NO_THROW(nlohmann::json::parse(readText(db() / "index.json")));
+}
+
+TEST(PrintableUtf8, AcceptsTextAndRefusesBrokenSequencesAndControls) {
+  EXPECT_TRUE(isPrintableUtf8("fish-2.glb"));
+  EXPECT_TRUE(isPrintableUtf8("caf\xc3\xa9 \xe2\x82\xac \xf0\x9f\x90\x9f"));  // é € 🐟
+  for (const std::string& bad : {std::string("\xff"), std::string("\xc3"), std::string("\xc0\xaf"),
+                                std::string("\xed\xa0\x80"), std::string("\xf4\x90\x80\x80"), std::string("a\nb"),
+                                std::string("\x7f"), std::string("\x80")})
+    EXPECT_FALSE(isPrintableUtf8(bad)) << nlohmann::json(bad).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
+// The lock file: a folder in its place refuses changes (CantCreate) but still lets the database be read.
+TEST_F(ModelDatabaseTest, LockFileThatIsAFolderRefusesChangesOnly) {
+  {
+    ModelDatabase d(db());
+    d.add(sample, "a");
+  }
+  fs::remove(db() / ".lock");
+  fs::create_directory(db() / ".lock");
+  ModelDatabase d(db());
+  EXPECT_EQ(d.list().size(), 1u);
+  fish::test::expectError([&] { d.add(plain, "b"); }, ExitCode::CantCreate, "cannot lock: it is a folder");
+  fish::test::expectError([&] { d.remove("a"); }, ExitCode::CantCreate, "cannot lock: it is a folder");
+  EXPECT_EQ(d.list().size(), 1u);
+}
+
+// entries() is the database as the last operation left it; add never replaces a file put there by hand.
+TEST_F(ModelDatabaseTest, AddNeverReplacesAndEntriesAreTheCommittedState) {
+  ModelDatabase d(db());
+  writeText(db() / "model.glb", "someone else's file");
+  EXPECT_EQ(d.addModel(model, ""), "model-2");
+  EXPECT_EQ(readText(db() / "model.glb"), "someone else's file");
+  EXPECT_EQ(d.entries().size(), 2u);
+  fish::test::expectError([&] { d.addModel(model, "model"); }, ExitCode::Usage, "already exists");
 }
 
 }  // namespace
