@@ -5,7 +5,7 @@ add_executable(fishmodel
   cli_model.cpp
   cli_db.cpp
   cli_fit.cpp)
-target_link_libraries(fishmodel PRIVATE fish_editor fish_gl fish_seg fish_io fish_geom nlohmann_json::nlohmann_json
+target_link_libraries(fishmodel PRIVATE fish_editor fish_gl fish_seg fish_io fish_geom nlohmann_json::nlohmann_json opencv_core
   fish_warnings)
 target_compile_definitions(fishmodel PRIVATE FISHMODEL_VERSION="${PROJECT_VERSION}"
   FISHMODEL_SAMPLE_DIR="${PROJECT_SOURCE_DIR}/data/sample")

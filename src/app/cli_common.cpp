@@ -1,8 +1,14 @@
 #include "cli_common.h"
 
+#include <sys/stat.h>
+
+#include <cerrno>
+#include <iostream>
 #include <set>
 
 #include "geom/error.h"
+#include "io/atomic_file.h"
+#include "io/file_util.h"
 #include "seg/grabcut.h"
 #include "seg/image_io.h"
 
@@ -42,6 +48,33 @@ double since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+namespace {
+int g_stdoutErrno = 0;
+}  // namespace
+
+void printJson(const nlohmann::json& j) {
+  errno = 0;
+  std::cout << j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << '\n';
+  std::cout.flush();
+  if (!std::cout && g_stdoutErrno == 0) g_stdoutErrno = errno ? errno : EIO;
+}
+
+int stdoutWriteErrno() { return g_stdoutErrno; }
+
+bool sameFile(const fs::path& a, const fs::path& b) {
+  struct stat sa {}, sb {};
+  return !a.empty() && !b.empty() && ::stat(a.c_str(), &sa) == 0 && ::stat(b.c_str(), &sb) == 0 &&
+         sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+}
+
+void checkOutputFile(const fs::path& out, const std::vector<fs::path>& inputs) {
+  (void)io::checkOutputFile(out);
+  for (const fs::path& in : inputs)
+    if (sameFile(out, in))
+      usage("-o " + io::displayPath(out) + " is also an input (" + io::displayPath(in) +
+            "): it would be overwritten; choose another output");
+}
+
 bool parseSegmentationArg(std::span<const std::string_view> args, std::size_t& i, SegmentationArgs& a) {
   const std::string_view arg = args[i];
   auto value = [&]() -> std::string_view {
@@ -77,6 +110,12 @@ bool parseSegmentationArg(std::span<const std::string_view> args, std::size_t& i
 void checkSegmentationArgs(const SegmentationArgs& a) {
   if (a.photo.empty()) usage("missing PHOTO");
   if (a.parts.empty()) usage("at least one --part NAME=SCRIBBLE.png is needed");
+}
+
+std::vector<fs::path> segmentationInputs(const SegmentationArgs& a) {
+  std::vector<fs::path> in = {a.photo};
+  for (const PartArg& p : a.parts) in.push_back(p.scribble);
+  return in;
 }
 
 Project loadSegmentationInput(const SegmentationArgs& a) {

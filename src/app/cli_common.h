@@ -28,6 +28,19 @@ glm::ivec2 parseSizeOption(std::string_view option, std::string_view v, int maxS
 // Seconds since t0.
 double since(std::chrono::steady_clock::time_point t0);
 
+// One JSON line on stdout. Never throws for text that is not UTF-8 (a path given on the command line): such bytes
+// are written as U+FFFD. Errors writing stdout are found by main's final flush (exit 74).
+void printJson(const nlohmann::json& j);
+// The errno of printJson's first failed write to stdout, 0 when none (main reports it).
+int stdoutWriteErrno();
+
+// Refuses an output file before any work (io::checkOutputFile: CantCreate, exit 73, for a missing or unwritable
+// folder, a folder, a device node, a FIFO, a dangling or looping link), and an output that is one of `inputs`
+// (the same file, through links too: Usage, exit 64). Empty inputs are ignored.
+void checkOutputFile(const std::filesystem::path& out, const std::vector<std::filesystem::path>& inputs);
+// True when a and b both exist and are the same file (device and inode, links followed).
+bool sameFile(const std::filesystem::path& a, const std::filesystem::path& b);
+
 struct PartArg {
   Part part;
   std::filesystem::path scribble;
@@ -45,6 +58,8 @@ struct SegmentationArgs {
 bool parseSegmentationArg(std::span<const std::string_view> args, std::size_t& i, SegmentationArgs& a);
 // Usage errors for a missing PHOTO or no --part at all.
 void checkSegmentationArgs(const SegmentationArgs& a);
+// The photo and scribble paths, for checkOutputFile.
+std::vector<std::filesystem::path> segmentationInputs(const SegmentationArgs& a);
 
 // Loads the photo and every scribble (refusing one without foreground marks) into a project, before any
 // segmentation, so bad inputs fail fast.

@@ -125,17 +125,6 @@ FitArgs parseFit(std::span<const std::string_view> args) {
   return a;
 }
 
-// As `build`/`render` do: a bad -o fails before any work (writeFileAtomic checks again).
-void checkOutputFile(const fs::path& out) {
-  std::error_code ec;
-  if (fs::is_directory(out, ec)) throw Error(ExitCode::CantCreate, out.string() + ": is a folder");
-  const fs::path dir = fs::absolute(out, ec).parent_path();
-  if (!fs::is_directory(dir, ec))
-    throw Error(ExitCode::CantCreate, out.string() + ": folder " + dir.string() + " does not exist");
-  if (::access(dir.c_str(), W_OK) != 0)
-    throw Error(ExitCode::CantCreate, out.string() + ": folder " + dir.string() + " is not writable");
-}
-
 // Box-filtered resample: a destination pixel is inside when at least half of its 4 x 4 sample points (nearest
 // source pixel each) are.
 std::vector<double> loadStartWeights(const fs::path& file, const std::vector<std::string>& names) {
@@ -171,7 +160,7 @@ int runFit(std::span<const std::string_view> args) {
     }
   const auto t0 = std::chrono::steady_clock::now();
   FitArgs a = parseFit(args);
-  checkOutputFile(a.out);
+  checkOutputFile(a.out, {a.target, a.weights});
 
   // Inputs before any GL work, so bad ones fail fast.
   const Mask original = seg::loadMask(a.target);

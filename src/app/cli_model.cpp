@@ -1,7 +1,5 @@
 // `fishmodel build` (photo + scribbles -> segmented project -> FishModel -> .glb) and `fishmodel render` (.glb ->
 // PNG through gl::ModelRenderer on a headless EGL context).
-#include <unistd.h>
-
 #include <chrono>
 #include <filesystem>
 #include <iostream>
@@ -85,18 +83,6 @@ int intOption(std::string_view option, std::string_view v) {
   const std::optional<int> n = parseInt(v);
   if (!n) usage(std::string(option) + " must be a non-negative integer, got '" + std::string(v) + "'");
   return *n;
-}
-
-// Refuses an output file that cannot be written, before any work: its folder must exist and be writable, and the
-// path must not be a folder. (writeFileAtomic checks again; this only makes a bad -o fail fast.)
-void checkOutputFile(const fs::path& out) {
-  std::error_code ec;
-  if (fs::is_directory(out, ec)) throw Error(ExitCode::CantCreate, out.string() + ": is a folder");
-  fs::path dir = fs::absolute(out, ec).parent_path();
-  if (!fs::is_directory(dir, ec))
-    throw Error(ExitCode::CantCreate, out.string() + ": folder " + dir.string() + " does not exist");
-  if (::access(dir.c_str(), W_OK) != 0)
-    throw Error(ExitCode::CantCreate, out.string() + ": folder " + dir.string() + " is not writable");
 }
 
 // ---- build ----
@@ -196,14 +182,10 @@ RenderArgs parseRender(std::span<const std::string_view> args) {
 
 }  // namespace
 
-int runBuild(std::span<const std::string_view> args) {
-  if (wantsHelp(args)) {
-    std::cout << k_buildUsage;
-    return 0;
-  }
+nlohmann::json buildCommand(std::span<const std::string_view> args) {
   const auto t0 = std::chrono::steady_clock::now();
   const BuildArgs a = parseBuild(args);
-  checkOutputFile(a.out);
+  checkOutputFile(a.out, segmentationInputs(a.input));
 
   Project project = loadSegmentationInput(a.input);
   segmentParts(project, a.input);
@@ -229,18 +211,22 @@ int runBuild(std::span<const std::string_view> args) {
       {"spline_fit", {{"mean", model.fitMeanError}, {"max", model.fitMaxError}, {"fins", finFits}}},
       {"body", {{"vertices", body.positions.size()}, {"triangles", body.triangleCount()}}},
       {"seconds", since(t0)}};
-  std::cout << out.dump() << std::endl;
+  return out;
+}
+
+int runBuild(std::span<const std::string_view> args) {
+  if (wantsHelp(args)) {
+    std::cout << k_buildUsage;
+    return 0;
+  }
+  printJson(buildCommand(args));
   return 0;
 }
 
-int runRender(std::span<const std::string_view> args) {
-  if (wantsHelp(args)) {
-    std::cout << k_renderUsage;
-    return 0;
-  }
+nlohmann::json renderCommand(std::span<const std::string_view> args) {
   const auto t0 = std::chrono::steady_clock::now();
   const RenderArgs a = parseRender(args);
-  checkOutputFile(a.out);
+  checkOutputFile(a.out, {a.model});
   const FishModel model = io::loadModel(a.model);
 
   std::unique_ptr<gl::Context> context;
@@ -287,7 +273,15 @@ int runRender(std::span<const std::string_view> args) {
   const nlohmann::json out = {{"width", size.x},         {"height", size.y},         {"view", a.viewName},
                               {"silhouette", a.silhouette}, {"body_only", a.bodyOnly}, {"covered_px", covered},
                               {"seconds", since(t0)}};
-  std::cout << out.dump() << std::endl;
+  return out;
+}
+
+int runRender(std::span<const std::string_view> args) {
+  if (wantsHelp(args)) {
+    std::cout << k_renderUsage;
+    return 0;
+  }
+  printJson(renderCommand(args));
   return 0;
 }
 

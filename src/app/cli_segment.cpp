@@ -1,6 +1,4 @@
 // `fishmodel segment`: photo + scribble PNGs -> per-part masks, textures and contours, headless.
-#include <unistd.h>
-
 #include <chrono>
 #include <filesystem>
 #include <iostream>
@@ -12,7 +10,9 @@
 #include "cli.h"
 #include "cli_common.h"
 #include "geom/error.h"
+#include "io/file_util.h"
 #include "io/project_file.h"
+#include "io/staged_folder.h"
 
 namespace fish::cli {
 
@@ -28,7 +28,9 @@ const char* const k_segmentUsage =
     "\n"
     "  NAME              body, dorsal, adipose, caudal, anal, pelvic or pectoral (each at most once)\n"
     "  SCRIBBLE.png      same size as PHOTO; transparent or other colours are unmarked\n"
-    "  -o OUTDIR         writes NAME_mask.png, NAME_texture.png (RGBA) and contours.json (created if missing)\n"
+    "  -o OUTDIR         writes NAME_mask.png, NAME_texture.png (RGBA) and contours.json (created if missing),\n"
+    "                    all or nothing: staged beside or inside OUTDIR and moved in once all are written; on any\n"
+    "                    failure OUTDIR holds exactly what it held before\n"
     "  --iterations N    GrabCut iterations per part, 1..100 (default 5)\n"
     "\n"
     "Prints {\"parts\":[{\"name\",\"area_px\",\"contour_points\",\"seconds\"}],\"seconds\"} on stdout.\n";
@@ -58,23 +60,32 @@ SegmentArgs parse(std::span<const std::string_view> args) {
   return a;
 }
 
-// Refuses an output folder that cannot be made, before any work (so nothing is created on failure).
-void checkOutputFolder(const fs::path& out) {
-  std::error_code ec;
-  if (fs::exists(out, ec)) {
-    if (!fs::is_directory(out, ec)) throw Error(ExitCode::CantCreate, out.string() + ": exists and is not a folder");
-    if (::access(out.c_str(), W_OK) != 0) throw Error(ExitCode::CantCreate, out.string() + ": folder is not writable");
-    return;
-  }
-  fs::path p = fs::absolute(out, ec).parent_path();
-  while (!p.empty() && !fs::exists(p, ec)) p = p.parent_path();
-  if (p.empty() || !fs::is_directory(p, ec))
-    throw Error(ExitCode::CantCreate, out.string() + ": cannot create folder (" + p.string() + " is not a folder)");
-  if (::access(p.c_str(), W_OK) != 0)
-    throw Error(ExitCode::CantCreate, out.string() + ": cannot create folder (" + p.string() + " is not writable)");
+// Refuses, before any work, an output folder that cannot take the outputs (io::checkOutputFolder, exit 73) and one
+// whose outputs would overwrite an input (a scribble saved as OUTDIR/body_mask.png: exit 64).
+void checkOutputs(const SegmentArgs& a) {
+  std::vector<Part> parts;
+  for (const PartArg& p : a.input.parts) parts.push_back(p.part);
+  const std::vector<std::string> names = io::segmentationOutputNames(parts);
+  io::checkOutputFolder(a.out, names);
+  for (const std::string& n : names)
+    for (const fs::path& in : segmentationInputs(a.input))
+      if (sameFile(a.out / n, in))
+        usage("-o " + io::displayPath(a.out) + " would overwrite the input " + io::displayPath(in) + " (as " + n +
+              "); choose another output folder");
 }
 
 }  // namespace
+
+nlohmann::json segmentCommand(std::span<const std::string_view> args) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const SegmentArgs a = parse(args);
+  checkOutputs(a);
+
+  Project project = loadSegmentationInput(a.input);
+  const nlohmann::json parts = segmentParts(project, a.input);
+  io::writeSegmentationOutputs(project, a.out);  // all or nothing: on failure a.out is as it was
+  return {{"parts", parts}, {"seconds", since(t0)}};
+}
 
 int runSegment(std::span<const std::string_view> args) {
   for (std::string_view a : args)
@@ -82,23 +93,7 @@ int runSegment(std::span<const std::string_view> args) {
       std::cout << k_segmentUsage;
       return 0;
     }
-  const auto t0 = std::chrono::steady_clock::now();
-  const SegmentArgs a = parse(args);
-  checkOutputFolder(a.out);
-
-  Project project = loadSegmentationInput(a.input);
-  const nlohmann::json parts = segmentParts(project, a.input);
-
-  std::error_code ec;
-  const bool created = !fs::exists(a.out, ec);
-  try {
-    io::writeSegmentationOutputs(project, a.out);
-  } catch (...) {
-    if (created) fs::remove_all(a.out, ec);
-    throw;
-  }
-  const nlohmann::json out = {{"parts", parts}, {"seconds", since(t0)}};
-  std::cout << out.dump() << std::endl;
+  printJson(segmentCommand(args));
   return 0;
 }
 

@@ -36,3 +36,10 @@ fish_add_cli_gtest(db_cli_tests db_cli_test.cpp cli)
 # The bad-input catalogue (issue 5): one ctest per case, each a fishmodel child process in its own folder (exit
 # code, message, no signal, the folder byte-identical afterwards).
 fish_add_cli_gtest(bad_input_tests bad_input_test.cpp cli)
+
+# Concurrent `db add|remove|rename|list` child processes on one database folder, and its lock (issue 8).
+fish_add_cli_gtest(concurrency_tests concurrency_test.cpp cli)
+
+# Failures part way (file-size limits, a full tmpfs, a late part), two segments racing on one folder, links as -o,
+# the no-argument pipeline (issue 8).
+fish_add_cli_gtest(partial_failure_tests partial_failure_test.cpp cli)

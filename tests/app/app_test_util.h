@@ -8,7 +8,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <cstdlib>
 #include <filesystem>
 #include <map>
@@ -39,6 +41,20 @@ inline std::filesystem::path freshScratch(const std::string& name) {
   return d;
 }
 
+// A fixture with a fresh scratch folder per test (freshScratch, named after the suite and the test), removed after.
+class ScratchTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const ::testing::TestInfo* t = ::testing::UnitTest::GetInstance()->current_test_info();
+    scratch = freshScratch(std::string(t->test_suite_name()) + "_" + t->name());
+  }
+  void TearDown() override {
+    std::error_code ec;
+    std::filesystem::remove_all(scratch, ec);
+  }
+  std::filesystem::path scratch;
+};
+
 // How runFishmodel starts its child beyond the arguments.
 struct ChildOptions {
   bool asNobody = false;     // when running as root, drop to the user "nobody" first (file permissions apply)
@@ -49,25 +65,33 @@ struct ChildOptions {
   std::vector<std::pair<std::string, std::string>> env;  // setenv in the child (an empty value unsets)
 };
 
-// Runs FISHMODEL_EXE with `args`, DISPLAY and WAYLAND_DISPLAY unset, stdin /dev/null, stdout and stderr into files
-// under `scratch` (read back and removed), as `opt` says. The peak RSS comes from wait4's rusage.
-inline ChildResult runFishmodel(const std::vector<std::string>& args, const std::filesystem::path& scratch,
-                                const ChildOptions& opt) {
-  const std::filesystem::path o = scratch / ".child_stdout", e = scratch / ".child_stderr";
-  const std::string outTarget = opt.stdoutPath.empty() ? o.string() : opt.stdoutPath;
+// A started child (startFishmodel); waitFishmodel collects it. Children started together run concurrently.
+struct RunningChild {
+  pid_t pid = -1;
+  std::filesystem::path out, err;  // capture files ("" for out when ChildOptions::stdoutPath is set)
+  std::chrono::steady_clock::time_point t0;
+};
+
+// Starts FISHMODEL_EXE with `args`, DISPLAY and WAYLAND_DISPLAY unset, stdin /dev/null, stdout and stderr into files
+// under `scratch` named by `tag` (so several children can run at once), as `opt` says.
+inline RunningChild startFishmodel(const std::vector<std::string>& args, const std::filesystem::path& scratch,
+                                   const ChildOptions& opt, const std::string& tag = "") {
+  RunningChild c;
+  c.out = opt.stdoutPath.empty() ? scratch / (".child_stdout" + tag) : std::filesystem::path();
+  c.err = scratch / (".child_stderr" + tag);
+  const std::string outTarget = opt.stdoutPath.empty() ? c.out.string() : opt.stdoutPath;
   std::vector<std::string> argv = {FISHMODEL_EXE};
   argv.insert(argv.end(), args.begin(), args.end());
   std::vector<char*> cargv;
   for (std::string& a : argv) cargv.push_back(a.data());
   cargv.push_back(nullptr);
   const passwd* nobody = opt.asNobody && ::geteuid() == 0 ? ::getpwnam("nobody") : nullptr;
-  const auto t0 = std::chrono::steady_clock::now();
-  const pid_t pid = ::fork();
-  if (pid < 0) return {};
-  if (pid == 0) {
+  c.t0 = std::chrono::steady_clock::now();
+  c.pid = ::fork();
+  if (c.pid == 0) {
     const int in = ::open("/dev/null", O_RDONLY);
     const int out = ::open(outTarget.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0666);
-    const int err = ::open(e.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0666);
+    const int err = ::open(c.err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0666);
     if (in < 0 || out < 0 || err < 0) ::_exit(120);
     ::dup2(in, 0);
     ::dup2(out, 1);
@@ -90,10 +114,16 @@ inline ChildResult runFishmodel(const std::vector<std::string>& args, const std:
     ::execv(cargv[0], cargv.data());
     ::_exit(122);
   }
-  int st = 0;
+  return c;
+}
+
+// Waits for a child of startFishmodel; the peak RSS comes from wait4's rusage.
+inline ChildResult waitFishmodel(const RunningChild& c) {
   ChildResult r;
+  if (c.pid < 0) return r;
+  int st = 0;
   rusage ru{};
-  if (::wait4(pid, &st, 0, &ru) == pid) {
+  if (::wait4(c.pid, &st, 0, &ru) == c.pid) {
     if (WIFEXITED(st)) {
       r.status = WEXITSTATUS(st);
     } else if (WIFSIGNALED(st)) {
@@ -102,13 +132,19 @@ inline ChildResult runFishmodel(const std::vector<std::string>& args, const std:
     }
     r.maxRssKb = ru.ru_maxrss;
   }
-  r.wallSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (opt.stdoutPath.empty()) r.out = slurp(o);
-  r.err = slurp(e);
+  r.wallSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - c.t0).count();
+  if (!c.out.empty()) r.out = slurp(c.out);
+  r.err = slurp(c.err);
   std::error_code ec;
-  std::filesystem::remove(o, ec);
-  std::filesystem::remove(e, ec);
+  if (!c.out.empty()) std::filesystem::remove(c.out, ec);
+  std::filesystem::remove(c.err, ec);
   return r;
+}
+
+// Runs FISHMODEL_EXE with `args` and waits for it (startFishmodel + waitFishmodel).
+inline ChildResult runFishmodel(const std::vector<std::string>& args, const std::filesystem::path& scratch,
+                                const ChildOptions& opt) {
+  return waitFishmodel(startFishmodel(args, scratch, opt));
 }
 
 inline ChildResult runFishmodel(const std::vector<std::string>& args, const std::filesystem::path& scratch,
@@ -126,7 +162,7 @@ inline FolderSnapshot snapshotFolder(const std::filesystem::path& dir) {
   std::error_code ec;
   for (auto it = std::filesystem::recursive_directory_iterator(dir, ec); !ec && it != decltype(it)();
        it.increment(ec)) {
-    const std::string rel = std::filesystem::relative(it->path(), dir).string();
+    const std::string rel = it->path().lexically_relative(dir).string();  // never follows links
     if (it->is_symlink())
       s[rel] = "<link>";
     else if (it->is_directory())
@@ -159,6 +195,24 @@ inline void expectSameFolder(const FolderSnapshot& before, const FolderSnapshot&
   }
   for (const auto& [rel, bytes] : after)
     if (!allowed(rel) && !before.count(rel)) ADD_FAILURE() << rel << " was created (" << bytes.size() << " bytes)";
+}
+
+// The memory goal of issue 8 for one child: peak RSS <= 50 x the size of its input files + 300 MB, and never over
+// 1.5 GB. `inputBytes`: the bytes of every file the command reads.
+inline void expectPeakRssWithinBudget(const ChildResult& r, std::uint64_t inputBytes) {
+  const std::uint64_t peak = static_cast<std::uint64_t>(r.maxRssKb) * 1024;
+  const std::uint64_t budget = std::min<std::uint64_t>(50 * inputBytes + (std::uint64_t{300} << 20),
+                                                       std::uint64_t{1536} << 20);
+  EXPECT_LE(peak, budget) << "peak RSS " << (peak >> 20) << " MiB for " << inputBytes << " input bytes";
+}
+
+// Total bytes of the regular files below `dir` (links not followed).
+inline std::uint64_t folderBytes(const std::filesystem::path& dir) {
+  std::uint64_t n = 0;
+  std::error_code ec;
+  for (auto it = std::filesystem::recursive_directory_iterator(dir, ec); !ec && it != decltype(it)(); it.increment(ec))
+    if (it->is_regular_file(ec) && !it->is_symlink(ec)) n += it->file_size(ec);
+  return n;
 }
 
 }  // namespace fish::test

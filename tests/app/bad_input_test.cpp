@@ -7,7 +7,12 @@
 // ctest lists each case as BadInput/Catalogue.Case/<name>.
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
+#include <sys/sysmacros.h>
+#include <sys/un.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -17,6 +22,7 @@
 #include <filesystem>
 #include <functional>
 #include <limits>
+#include <map>
 #include <set>
 #include <string>
 #include <vector>
@@ -29,6 +35,7 @@
 #include "io/model_database.h"
 #include "io/model_file.h"
 #include "io/project_file.h"
+#include "io/sha256.h"
 #include "seg/image_io.h"
 
 namespace fs = std::filesystem;
@@ -154,6 +161,9 @@ struct Case {
   std::vector<std::string> mayChange = {};  // relative paths allowed to change, appear or vanish
   bool asNobody = false;                     // run the child as "nobody" when the test runs as root
   std::function<void(const fs::path&)> check = nullptr;  // more expectations on the folder afterwards
+  std::vector<std::pair<int, rlim_t>> limits = {};        // setrlimit in the child (RLIMIT_FSIZE, ...)
+  std::vector<std::pair<std::string, std::string>> env = {};  // in the child; "@rel" in a value is the case folder's
+  std::string stdoutPath = {};                            // the child's stdout (e.g. /dev/full); default: captured
 };
 
 std::function<void(const fs::path&)> files(Files f) {
@@ -530,8 +540,384 @@ std::vector<Case> catalogue() {
   return c;
 }
 
+// ---- issue 8: outputs that are not regular files, links, limits, loops, names, stdout -------------------------
+
+// Setup steps that make special files in the case folder (never in /dev).
+std::function<void(const fs::path&)> fifoAt(std::string rel) {
+  return [rel = std::move(rel)](const fs::path& dir) {
+    fs::create_directories((dir / rel).parent_path());
+    ASSERT_EQ(::mkfifo((dir / rel).c_str(), 0644), 0) << std::strerror(errno);
+  };
+}
+// A character device with the numbers of /dev/null; skips the case where mknod is not allowed (not root).
+std::function<void(const fs::path&)> deviceAt(std::string rel) {
+  return [rel = std::move(rel)](const fs::path& dir) {
+    if (::mknod((dir / rel).c_str(), S_IFCHR | 0666, makedev(1, 3)) != 0)
+      GTEST_SKIP() << "mknod is not allowed here (" << std::strerror(errno) << "): no device node to test with";
+  };
+}
+std::function<void(const fs::path&)> socketAt(std::string rel) {
+  return [rel = std::move(rel)](const fs::path& dir) {
+    const int fd = ::socket(AF_UNIX, SOCK_STREAM, 0);
+    ASSERT_GE(fd, 0);
+    sockaddr_un addr{};
+    addr.sun_family = AF_UNIX;
+    const std::string path = (dir / rel).string();
+    ASSERT_LT(path.size(), sizeof addr.sun_path);
+    std::memcpy(addr.sun_path, path.c_str(), path.size() + 1);
+    ASSERT_EQ(::bind(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr), 0) << std::strerror(errno);
+    ::close(fd);  // the socket file stays
+  };
+}
+std::function<void(const fs::path&)> linkAt(std::string rel, std::string target) {
+  return [rel = std::move(rel), target = std::move(target)](const fs::path& dir) {
+    fs::create_directories((dir / rel).parent_path());
+    fs::create_symlink(target, dir / rel);
+  };
+}
+// Two links pointing at each other: rel -> rel.loop -> rel.
+std::function<void(const fs::path&)> loopAt(const std::string& rel) {
+  return [rel](const fs::path& dir) {
+    fs::create_directories((dir / rel).parent_path());
+    fs::create_symlink(fs::path(rel).filename().string() + ".loop", dir / rel);
+    fs::create_symlink(fs::path(rel).filename(), dir / (rel + ".loop"));
+  };
+}
+std::function<void(const fs::path&)> chmodAt(std::string rel, fs::perms perms) {
+  return [rel = std::move(rel), perms](const fs::path& dir) { fs::permissions(dir / rel, perms); };
+}
+// Runs every step in order (stops at a fatal failure or a skip).
+std::function<void(const fs::path&)> steps(std::vector<std::function<void(const fs::path&)>> all) {
+  return [all = std::move(all)](const fs::path& dir) {
+    for (const auto& f : all) {
+      f(dir);
+      if (::testing::Test::HasFatalFailure() || ::testing::Test::IsSkipped()) return;
+    }
+  };
+}
+// The case folder open to "nobody", so only what a case seals refuses.
+void openToAll(const fs::path& dir) { fs::permissions(dir, fs::perms::all); }
+
+// A file of the same size as `path`, of other bytes, with the old modification time put back (utimensat).
+void replaceInPlaceKeepingMtime(const fs::path& path) {
+  struct stat st {};
+  ASSERT_EQ(::stat(path.c_str(), &st), 0);
+  std::string garbage(static_cast<std::size_t>(st.st_size), 'g');
+  test::writeBytes(path, garbage);
+  const timespec times[2] = {st.st_atim, st.st_mtim};
+  ASSERT_EQ(::utimensat(AT_FDCWD, path.c_str(), times, 0), 0);
+}
+
+// The index lists exactly `names`, each with the size and SHA-256 of its file now.
+std::function<void(const fs::path&)> indexMatchesFolder(std::vector<std::string> names) {
+  return [names = std::move(names)](const fs::path& dir) {
+    indexLists(names)(dir);
+    const json j = json::parse(test::slurp(dir / "db" / "index.json"), nullptr, false);
+    ASSERT_TRUE(j.is_object());
+    for (const json& m : j["models"]) {
+      const std::string bytes = test::slurp(dir / "db" / m["file"].get<std::string>());
+      EXPECT_EQ(m["size"], bytes.size()) << m["name"];
+      EXPECT_EQ(m["sha256"], io::sha256Hex(std::string_view(bytes))) << m["name"];
+    }
+  };
+}
+
+const std::string kLongName = std::string(300, 'n');
+
+void reliabilityCases(std::vector<Case>& c) {
+  const Files photoScribble = k_photoAndScribble;
+  auto photoAnd = [&](std::vector<std::function<void(const fs::path&)>> more) {
+    more.insert(more.begin(), files(photoScribble));
+    return steps(std::move(more));
+  };
+  const std::vector<std::string> buildArgs = {"build", "@photo.png", "--part", "body=@s.png", "-o"};
+  auto build = [&](const std::string& out) {
+    std::vector<std::string> a = buildArgs;
+    a.push_back(out);
+    return a;
+  };
+  auto modelAnd = [&](std::vector<std::function<void(const fs::path&)>> more) {
+    more.insert(more.begin(), files({{"m.glb", builtGlb()}}));
+    return steps(std::move(more));
+  };
+  auto fitArgs = [](const std::string& out, std::vector<std::string> extra = {}) {
+    std::vector<std::string> a = {"fit", "--db", "@db", "--target", "@target.png", "-o", out, "--iterations", "0"};
+    a.insert(a.end(), extra.begin(), extra.end());
+    return a;
+  };
+  auto dbAnd = [&](Files extra, std::vector<std::function<void(const fs::path&)>> more) {
+    more.insert(more.begin(), withDb(std::move(extra), {{"a", builtGlb()}, {"b", handGlb()}}));
+    return steps(std::move(more));
+  };
+  const Files oldOutputs = {{"out/body_mask.png", "old mask"},
+                            {"out/body_texture.png", "old texture"},
+                            {"out/contours.json", "{\"old\": true}"},
+                            {"out/notes.txt", "the user's own file"}};
+
+  // Class 5: an -o that exists and is not a regular file is refused before any work (exit 73), never replaced.
+  c.push_back({"RenderOutputIsAFifo", 73, "exists and is not a regular file", {"render", "@m.glb", "-o", "@out.png"},
+               modelAnd({fifoAt("out.png")})});
+  c.push_back({"RenderOutputIsADeviceNode", 73, "exists and is not a regular file",
+               {"render", "@m.glb", "-o", "@null"}, modelAnd({deviceAt("null")})});
+  c.push_back({"RenderOutputIsASocket", 73, "exists and is not a regular file", {"render", "@m.glb", "-o", "@sock"},
+               modelAnd({socketAt("sock")})});
+  c.push_back({"BuildOutputIsAFifo", 73, "exists and is not a regular file", build("@m.glb"),
+               photoAnd({fifoAt("m.glb")})});
+  c.push_back({"BuildOutputIsADeviceNode", 73, "exists and is not a regular file", build("@null"),
+               photoAnd({deviceAt("null")})});
+  c.push_back({"FitOutputIsAFifo", 73, "exists and is not a regular file", fitArgs("@out.fifo"),
+               dbAnd({{"target.png", goodTarget()}}, {fifoAt("out.fifo")})});
+  c.push_back({"SegmentOutputIsAFifo", 73, "exists and is not a folder", segmentArgs("@photo.png"),
+               photoAnd({fifoAt("out")})});
+  c.push_back({"SegmentOutputIsADeviceNode", 73, "exists and is not a folder", segmentArgs("@photo.png"),
+               photoAnd({deviceAt("out")})});
+  c.push_back({"SegmentOutputFileIsAFifo", 73, "body_mask.png exists and is not a regular file",
+               segmentArgs("@photo.png"), photoAnd({files(oldOutputs), [](const fs::path& d) {
+                 fs::remove(d / "out" / "body_mask.png");
+                 ASSERT_EQ(::mkfifo((d / "out" / "body_mask.png").c_str(), 0644), 0);
+               }})});
+  c.push_back({"SegmentOutputFileIsAFolder", 73, "contours.json exists and is not a regular file",
+               segmentArgs("@photo.png"), photoAnd({files({{"out/contours.json/inside", "x"}})})});
+  c.push_back({"SegmentOutputFileIsALink", 73, "body_texture.png exists and is not a regular file",
+               segmentArgs("@photo.png"),
+               photoAnd({files({{"keep.png", "kept"}}), linkAt("out/body_texture.png", "../keep.png")})});
+  // -o equal to an input (also through a link): refused as a usage error, the input untouched.
+  c.push_back({"RenderOutputIsTheModel", 64, "is also an input", {"render", "@m.glb", "-o", "@m.glb"}, modelAnd({})});
+  c.push_back({"RenderOutputLinksToTheModel", 64, "is also an input", {"render", "@m.glb", "-o", "@out.png"},
+               modelAnd({linkAt("out.png", "m.glb")})});
+  c.push_back({"BuildOutputIsThePhoto", 64, "is also an input", build("@photo.png"), photoAnd({})});
+  c.push_back({"BuildOutputIsTheScribble", 64, "is also an input", build("@s.png"), photoAnd({})});
+  c.push_back({"FitOutputIsTheTarget", 64, "is also an input", fitArgs("@target.png"),
+               dbAnd({{"target.png", goodTarget()}}, {})});
+  c.push_back({"SegmentOutputWouldOverwriteTheScribble", 64, "would overwrite the input",
+               {"segment", "@photo.png", "--part", "body=@out/body_mask.png", "-o", "@out"},
+               files({{"photo.png", samplePhoto()}, {"out/body_mask.png", sampleScribble()}})});
+  // Links as -o: followed when they lead to a regular file (partial_failure_test checks that); refused when they
+  // dangle or loop.
+  c.push_back({"RenderOutputDanglingLink", 73, "symbolic link to a missing file",
+               {"render", "@m.glb", "-o", "@out.png"}, modelAnd({linkAt("out.png", "gone/missing.png")})});
+  c.push_back({"RenderOutputLinkLoop", 73, "symbolic link loop", {"render", "@m.glb", "-o", "@out.png"},
+               modelAnd({loopAt("out.png")})});
+  c.push_back({"SegmentOutputDanglingLink", 73, "symbolic link to a missing folder", segmentArgs("@photo.png"),
+               photoAnd({linkAt("out", "gone")})});
+  c.push_back({"SegmentOutputLinkLoop", 73, "cannot look it up", segmentArgs("@photo.png"), photoAnd({loopAt("out")})});
+  // Neighbours: outputs in folders "nobody" may not write.
+  c.push_back({"RenderOutputInReadOnlyFolder", 73, "is not writable", {"render", "@m.glb", "-o", "@ro/out.png"},
+               modelAnd({files({{"ro/out.png", "previous picture"}}), openToAll,
+                         chmodAt("ro", fs::perms::owner_read | fs::perms::owner_exec | fs::perms::others_read |
+                                           fs::perms::others_exec)}),
+               {}, true});
+  c.push_back({"SegmentOutputInReadOnlyFolder", 73, "is not writable",
+               {"segment", "@photo.png", "--part", "body=@s.png", "-o", "@ro/out"},
+               photoAnd({files({{"ro/keep", "x"}}), openToAll,
+                         chmodAt("ro", fs::perms::owner_read | fs::perms::owner_exec | fs::perms::others_read |
+                                           fs::perms::others_exec)}),
+               {}, true});
+  c.push_back({"SegmentOutputFolderReadOnly", 73, "folder is not writable", segmentArgs("@photo.png"),
+               photoAnd({files(oldOutputs), openToAll,
+                         chmodAt("out", fs::perms::owner_read | fs::perms::owner_exec | fs::perms::others_read |
+                                            fs::perms::others_exec)}),
+               {}, true});
+
+  // Class 6: stdout that cannot be written (/dev/full): exit 74, one line.
+  const std::string full = "/dev/full";
+  c.push_back({"DbListStdoutFull", 74, "cannot write to standard output: No space left on device",
+               {"db", "list", "--db", "@db"}, dbAnd({}, {}), {}, false, nullptr, {}, {}, full});
+  c.push_back({"HelpStdoutFull", 74, "cannot write to standard output", {"--help"}, files({}), {}, false, nullptr, {},
+               {}, full});
+  c.push_back({"RenderHelpStdoutFull", 74, "cannot write to standard output", {"render", "--help"}, files({}), {},
+               false, nullptr, {}, {}, full});
+  c.push_back({"VersionStdoutFull", 74, "cannot write to standard output", {"--version"}, files({}), {}, false,
+               nullptr, {}, {}, full});
+  // The work is done (the model is gone) but its report is lost: that is an I/O error too.
+  c.push_back({"DbRemoveStdoutFull", 74, "cannot write to standard output", {"db", "remove", "a", "--db", "@db"},
+               dbAnd({}, {}), {"db/a.glb", "db/index.json"}, false,
+               [](const fs::path& dir) {
+                 EXPECT_FALSE(fs::exists(dir / "db" / "a.glb"));
+                 indexMatchesFolder({"b"})(dir);
+               },
+               {}, {}, full});
+
+  // Class 7: the index is not trusted on size and mtime alone.
+  c.push_back({"DbListModelReplacedInPlace", 0, "\"broken\":true", {"db", "list", "--db", "@db"},
+               dbAnd({}, {[](const fs::path& d) { replaceInPlaceKeepingMtime(d / "db" / "b.glb"); }}),
+               {"db/index.json"}, false, [](const fs::path& dir) {
+                 indexMatchesFolder({"a", "b"})(dir);
+                 const json j = json::parse(test::slurp(dir / "db" / "index.json"));
+                 EXPECT_TRUE(j["models"][0]["error"].is_null());
+                 EXPECT_TRUE(j["models"][1]["error"].is_string());
+               }});
+  c.push_back({"DbListModelTouchedNotChanged", 0, "\"broken\":false", {"db", "list", "--db", "@db"},
+               dbAnd({}, {[](const fs::path& d) {
+                 // Same bytes rewritten, mtime put back: the hash says it is the same model.
+                 const std::string bytes = test::slurp(d / "db" / "a.glb");
+                 struct stat st {};
+                 ASSERT_EQ(::stat((d / "db" / "a.glb").c_str(), &st), 0);
+                 test::writeBytes(d / "db" / "a.glb", bytes);
+                 const timespec times[2] = {st.st_atim, st.st_mtim};
+                 ASSERT_EQ(::utimensat(AT_FDCWD, (d / "db" / "a.glb").c_str(), times, 0), 0);
+               }}),
+               {"db/index.json"}, false, indexMatchesFolder({"a", "b"})});
+  c.push_back({"DbListUnreadableModel", 0, "Permission denied", {"db", "list", "--db", "@db"},
+               dbAnd({}, {openToAll, chmodAt("db/b.glb", fs::perms::none)}), {"db/index.json"}, true});
+  c.push_back({"FitUnreadableModel", 65, "database model 'b'", fitArgs("@out.glb"),
+               dbAnd({{"target.png", goodTarget()}, {"out.glb", "previous model"}},
+                     {openToAll, chmodAt("db/b.glb", fs::perms::none)}),
+               {"db/index.json"}, true});
+  c.push_back({"DbAddNextToUnreadableModel", 0, "\"name\":\"c\"", {"db", "add", "@m.glb", "--name", "c", "--db", "@db"},
+               dbAnd({{"m.glb", builtGlb()}}, {openToAll, chmodAt("db", fs::perms::all), chmodAt("db/.lock", fs::perms::all),
+                                              chmodAt("db/b.glb", fs::perms::none)}),
+               {"db/index.json", "db/c.glb"}, true, [](const fs::path& dir) {
+                 EXPECT_EQ(test::slurp(dir / "db" / "c.glb"), builtGlb());
+                 const json j = json::parse(test::slurp(dir / "db" / "index.json"));
+                 ASSERT_EQ(j["models"].size(), 3u);
+                 EXPECT_EQ(j["models"][1]["name"], "b");
+                 EXPECT_TRUE(j["models"][1]["unreadable"].get<bool>());
+               }});
+
+  // Class 8: writes past `ulimit -f` fail with EFBIG (SIGXFSZ ignored): exit 74, no temporary, no new folder.
+  const std::vector<std::pair<int, rlim_t>> fsize = {{RLIMIT_FSIZE, 4096}};
+  const std::string efbig = "File too large";
+  c.push_back({"SegmentFileSizeLimitNewFolder", 74, efbig, segmentArgs("@photo.png"), photoAnd({}), {}, false,
+               nullptr, fsize});
+  c.push_back({"SegmentFileSizeLimitExistingFolder", 74, efbig, segmentArgs("@photo.png"), photoAnd({files(oldOutputs)}),
+               {}, false, nullptr, fsize});
+  c.push_back({"BuildFileSizeLimit", 74, efbig, build("@m.glb"), photoAnd({files({{"m.glb", "previous model"}})}), {},
+               false, nullptr, fsize});
+  c.push_back({"RenderFileSizeLimit", 74, efbig, {"render", "@m.glb", "-o", "@out.png", "--size", "400x300"},
+               modelAnd({files({{"out.png", "previous picture"}})}), {}, false, nullptr, fsize});
+  c.push_back({"DbAddFileSizeLimit", 74, efbig, {"db", "add", "@m.glb", "--db", "@db"}, dbAnd({{"m.glb", builtGlb()}}, {}),
+               {}, false, nullptr, fsize});
+  c.push_back({"DbAddFileSizeLimitNewDatabase", 74, efbig, {"db", "add", "@m.glb", "--db", "@new/db"},
+               modelAnd({}), {}, false, nullptr, fsize});
+  c.push_back({"FitFileSizeLimit", 74, efbig, fitArgs("@out.glb"),
+               dbAnd({{"target.png", goodTarget()}, {"out.glb", "previous model"}}, {}), {}, false, nullptr, fsize});
+  c.push_back({"DefaultPipelineFileSizeLimit", 74, efbig, {}, files({}), {}, false, nullptr, fsize});
+
+  // Class 13: symbolic link loops and folders that cannot be searched: exit 66, one line, never "internal error".
+  c.push_back({"EditSymlinkLoop", 66, "cannot read: Too many levels of symbolic links", {"edit", "@p.png"},
+               loopAt("p.png")});
+  c.push_back({"EditInsideLoopFolder", 66, "cannot read", {"edit", "@loop/p.fishproj"}, loopAt("loop")});
+  c.push_back({"EditUnderUnreadableFolder", 66, "cannot read: Permission denied", {"edit", "@sealed/photo.png"},
+               steps({files({{"sealed/photo.png", samplePhoto()}}), openToAll, chmodAt("sealed", fs::perms::none)}),
+               {}, true});
+  c.push_back({"SegmentPhotoSymlinkLoop", 66, "photo.png", segmentArgs("@photo.png"),
+               steps({files({{"s.png", sampleScribble()}}), loopAt("photo.png")})});
+  c.push_back({"SegmentScribbleSymlinkLoop", 66, "s.png", segmentArgs("@photo.png"),
+               steps({files({{"photo.png", samplePhoto()}}), loopAt("s.png")})});
+  c.push_back({"RenderModelSymlinkLoop", 66, "Too many levels of symbolic links", {"render", "@m.glb", "-o", "@out.png"},
+               loopAt("m.glb")});
+  c.push_back({"RenderModelUnderUnreadableFolder", 66, "Permission denied",
+               {"render", "@sealed/m.glb", "-o", "@out.png"},
+               steps({files({{"sealed/m.glb", builtGlb()}}), openToAll, chmodAt("sealed", fs::perms::none)}), {}, true});
+  c.push_back({"DbAddModelSymlinkLoop", 66, "Too many levels of symbolic links", {"db", "add", "@m.glb", "--db", "@db"},
+               dbAnd({}, {loopAt("m.glb")})});
+  c.push_back({"DbListFolderSymlinkLoop", 66, "Too many levels of symbolic links", {"db", "list", "--db", "@db"},
+               loopAt("db")});
+  c.push_back({"DbAddFolderSymlinkLoop", 73, "Too many levels of symbolic links", {"db", "add", "@m.glb", "--db", "@db"},
+               modelAnd({loopAt("db")})});
+  c.push_back({"DbListUnderUnreadableFolder", 66, "Permission denied", {"db", "list", "--db", "@sealed/db"},
+               steps({files({{"sealed/db/a.glb", builtGlb()}}), openToAll, chmodAt("sealed", fs::perms::none)}), {},
+               true});
+  c.push_back({"FitTargetSymlinkLoop", 66, "target.png", fitArgs("@out.glb"), dbAnd({}, {loopAt("target.png")})});
+  c.push_back({"FitDatabaseSymlinkLoop", 66, "Too many levels of symbolic links", fitArgs("@out.glb"),
+               steps({files({{"target.png", goodTarget()}}), loopAt("db")})});
+  c.push_back({"FitWeightsSymlinkLoop", 66, "w.json", fitArgs("@out.glb", {"--weights", "@w.json"}),
+               dbAnd({{"target.png", goodTarget()}}, {loopAt("w.json")})});
+
+  // Class 14: names that are not UTF-8 never break JSON output; such files are not models of the database.
+  const std::string bad = "\xff\xfe";
+  c.push_back({"DbListNonUtf8ModelName", 0, "\"name\":\"b\"", {"db", "list", "--db", "@db"},
+               dbAnd({}, {[bad](const fs::path& d) { test::writeBytes(d / "db" / (bad + ".glb"), builtGlb()); }}),
+               {"db/index.json"}, false, indexMatchesFolder({"a", "b"})});
+  c.push_back({"DbListControlCharacterName", 0, "\"name\":\"b\"", {"db", "list", "--db", "@db"},
+               dbAnd({}, {[](const fs::path& d) { test::writeBytes(d / "db" / "line\nbreak.glb", builtGlb()); }}),
+               {"db/index.json"}, false, indexMatchesFolder({"a", "b"})});
+  c.push_back({"DbListNonUtf8FolderPath", 0, "\xef\xbf\xbd", {"db", "list", "--db", "@db" + bad},
+               [bad](const fs::path& d) {
+                 fs::create_directories(d / ("db" + bad));
+                 test::writeBytes(d / ("db" + bad) / "a.glb", builtGlb());
+               },
+               {"db" + bad + "/index.json", "db" + bad + "/.lock"}});
+  c.push_back({"DbAddNonUtf8FileName", 0, "\"name\":\"_", {"db", "add", "@" + bad + ".glb", "--db", "@db"},
+               dbAnd({{bad + ".glb", builtGlb()}}, {}), {"db/index.json", "db/__.glb"}});
+  c.push_back({"DbRemoveNonUtf8Name", 64, "no model named", {"db", "remove", bad, "--db", "@db"},
+               dbAnd({}, {[bad](const fs::path& d) { test::writeBytes(d / "db" / (bad + ".glb"), builtGlb()); }}),
+               {"db/index.json"}});
+  c.push_back({"FitNonUtf8ModelName", 0, "\"weights\":{\"a\"", fitArgs("@out.glb"),
+               dbAnd({{"target.png", goodTarget()}},
+                     {[bad](const fs::path& d) { test::writeBytes(d / "db" / (bad + ".glb"), builtGlb()); }}),
+               {"out.glb", "db/index.json"}});
+
+  // Class 15: names too long, out of memory: documented codes, one plain line.
+  c.push_back({"RenderOutputNameTooLong", 73, "name too long", {"render", "@m.glb", "-o", "@" + kLongName + ".png"},
+               modelAnd({})});
+  c.push_back({"BuildOutputNameTooLong", 73, "name too long", build("@" + kLongName + ".glb"), photoAnd({})});
+  c.push_back({"SegmentOutputNameTooLong", 73, "File name too long",
+               {"segment", "@photo.png", "--part", "body=@s.png", "-o", "@" + kLongName}, photoAnd({})});
+  c.push_back({"DbAddDatabaseNameTooLong", 73, "File name too long", {"db", "add", "@m.glb", "--db", "@" + kLongName},
+               modelAnd({})});
+  // No threads (RLIMIT_NPROC 1 as "nobody": OpenCV's thread pool cannot start one): 71 with one line.
+  c.push_back({"SegmentCannotStartThreads", 71, "cannot start a thread", segmentArgs("@photo.png"),
+               photoAnd({openToAll}), {}, true, nullptr, {{RLIMIT_NPROC, 1}}});
+  c.push_back({"RenderModelNameTooLong", 66, "File name too long", {"render", "@" + kLongName + ".glb", "-o", "@o.png"},
+               files({})});
+
+  // Class 16: the no-argument default.
+  c.push_back({"DefaultSampleFolderMissing", 66, "no such file", {}, files({}), {}, false, nullptr, {},
+               {{"FISHMODEL_SAMPLE_DIR", "@nowhere"}}});
+  c.push_back({"DefaultSampleWithoutScribble", 66, "scribble_body.png", {}, files({{"sample/photo.png", samplePhoto()}}),
+               {}, false, nullptr, {}, {{"FISHMODEL_SAMPLE_DIR", "@sample"}}});
+  c.push_back({"DefaultSamplePhotoCorrupt", 65, "not an image", {},
+               files({{"sample/photo.png", "garbage"}, {"sample/scribble_body.png", sampleScribble()}}), {}, false,
+               nullptr, {}, {{"FISHMODEL_SAMPLE_DIR", "@sample"}}});
+
+  // Class 2 neighbours: the database lock file and folder.
+  c.push_back({"DbAddLockIsAFolder", 73, "cannot lock: it is a folder", {"db", "add", "@m.glb", "--db", "@db"},
+               dbAnd({{"m.glb", builtGlb()}}, {[](const fs::path& d) {
+                 fs::remove(d / "db" / ".lock");
+                 fs::create_directories(d / "db" / ".lock" / "x");
+               }})});
+  c.push_back({"DbRemoveLockIsAFolder", 73, "cannot lock: it is a folder", {"db", "remove", "a", "--db", "@db"},
+               dbAnd({}, {[](const fs::path& d) {
+                 fs::remove(d / "db" / ".lock");
+                 fs::create_directories(d / "db" / ".lock");
+               }})});
+  c.push_back({"DbListLockIsAFolder", 0, "\"name\":\"b\"", {"db", "list", "--db", "@db"},
+               dbAnd({}, {[](const fs::path& d) {
+                 fs::remove(d / "db" / ".lock");
+                 fs::create_directories(d / "db" / ".lock");
+               }})});
+  c.push_back({"DbAddLockIsALink", 73, "cannot lock: it is a symbolic link", {"db", "add", "@m.glb", "--db", "@db"},
+               dbAnd({{"m.glb", builtGlb()}, {"elsewhere", "x"}}, {[](const fs::path& d) {
+                 fs::remove(d / "db" / ".lock");
+                 fs::create_symlink(d / "elsewhere", d / "db" / ".lock");
+               }})});
+  c.push_back({"DbAddOntoAFile", 73, "not a folder", {"db", "add", "@m.glb", "--db", "@file"},
+               modelAnd({files({{"file", "x"}})})});
+  c.push_back({"DbAddReadOnlyDatabase", 73, "cannot lock: Permission denied", {"db", "add", "@m.glb", "--db", "@db"},
+               dbAnd({{"m.glb", builtGlb()}},
+                     {openToAll, chmodAt("db", fs::perms::owner_read | fs::perms::owner_exec | fs::perms::others_read |
+                                                   fs::perms::others_exec),
+                      chmodAt("db/.lock", fs::perms::owner_read | fs::perms::others_read)}),
+               {}, true});
+
+  // Class 1: a later part that fails leaves an existing output folder exactly as it was.
+  {
+    LabelMap inside(kSampleW, kSampleH);
+    for (int x = 250; x < 300; ++x) inside.set(x, 128, Label::Foreground);  // inside the body: nothing left for it
+    c.push_back({"SegmentLatePartFailsKeepsFolder", 65, "dorsal",
+                 {"segment", "@photo.png", "--part", "body=@s.png", "--part", "dorsal=@inside.png", "-o", "@out"},
+                 photoAnd({files(oldOutputs), files({{"inside.png", toString(seg::encodeScribble(inside))}})})});
+  }
+}
+
 const std::vector<Case>& cases() {
-  static const std::vector<Case> c = catalogue();
+  static const std::vector<Case> c = [] {
+    std::vector<Case> all = catalogue();
+    reliabilityCases(all);
+    return all;
+  }();
   return c;
 }
 
@@ -546,16 +932,26 @@ TEST_P(Catalogue, Case) {
   const fs::path dir = scratch / "case";
   fs::create_directories(dir);
   ASSERT_NO_FATAL_FAILURE(c.setup(dir));
+  if (::testing::Test::IsSkipped()) return;
   const test::FolderSnapshot before = test::snapshotFolder(dir);
+  const std::uint64_t inputBytes = test::folderBytes(dir);
 
-  std::vector<std::string> args;
-  for (const std::string& a : c.args) {
+  auto expand = [&](const std::string& a) {
     const std::size_t at = a.find('@');
-    args.push_back(at == std::string::npos ? a : a.substr(0, at) + (dir / a.substr(at + 1)).string());
-  }
-  const test::ChildResult r = test::runFishmodel(args, scratch, c.asNobody);
+    return at == std::string::npos ? a : a.substr(0, at) + (dir / a.substr(at + 1)).string();
+  };
+  std::vector<std::string> args;
+  for (const std::string& a : c.args) args.push_back(expand(a));
+  test::ChildOptions opt;
+  opt.asNobody = c.asNobody;
+  opt.cwd = dir;  // the no-argument default writes ./fishmodel-sample
+  opt.limits = c.limits;
+  opt.stdoutPath = c.stdoutPath;
+  for (const auto& [k, v] : c.env) opt.env.emplace_back(k, expand(v));
+  const test::ChildResult r = test::runFishmodel(args, scratch, opt);
   if (std::getenv("FISH_CATALOGUE_VERBOSE"))
-    std::fprintf(stderr, "%s: exit %d: %s", c.name.c_str(), r.status, (r.err.empty() ? r.out + "\n" : r.err).c_str());
+    std::fprintf(stderr, "%s: exit %d, peak RSS %ld KiB: %s", c.name.c_str(), r.status, r.maxRssKb,
+                 (r.err.empty() ? r.out.substr(0, 300) + "\n" : r.err).c_str());
 
   EXPECT_EQ(r.signal, 0) << "killed by signal " << r.signal << "; stderr: " << r.err;
   EXPECT_LT(r.status, 128) << r.err;
@@ -572,6 +968,7 @@ TEST_P(Catalogue, Case) {
     EXPECT_TRUE(r.out.empty()) << r.out;
   }
   test::expectSameFolder(before, test::snapshotFolder(dir), c.mayChange);
+  test::expectPeakRssWithinBudget(r, inputBytes);
   if (c.check) c.check(dir);
   std::error_code ec;
   fs::remove_all(scratch, ec);

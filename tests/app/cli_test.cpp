@@ -221,8 +221,11 @@ TEST_F(Cli, NoArgumentsWithoutDisplayRunsTheSamplePipeline) {
   const std::string cmd = "cd " + quote(tmp.string()) + " && env -u DISPLAY -u WAYLAND_DISPLAY " + quote(FISHMODEL_EXE) +
                           " >out.json 2>err.txt";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << slurp(tmp / "err.txt");
-  const nlohmann::json j = nlohmann::json::parse(slurp(tmp / "out.json"));
+  EXPECT_EQ(slurp(tmp / "err.txt"), "");  // no notice lines: the report is the JSON on stdout
+  const nlohmann::json j = nlohmann::json::parse(slurp(tmp / "out.json"))["segment"];
   EXPECT_GE(j["parts"].size(), 2u);
+  EXPECT_TRUE(fs::is_regular_file(tmp / "fishmodel-sample" / "fish.glb"));
+  EXPECT_TRUE(fs::is_regular_file(tmp / "fishmodel-sample" / "preview.png"));
   const Mask body = seg::loadMask(tmp / "fishmodel-sample" / "body_mask.png");
   const Mask truth = seg::loadMask(fs::path(FISHMODEL_SAMPLE_TRUTH));
   Mask uni(truth.width, truth.height);

@@ -70,8 +70,11 @@ TEST_F(DbCli, RemoveThenListNoLongerShowsIt) {
   EXPECT_EQ(listedNames(list()), (std::vector<std::string>{"a", "c"}));
   // The index was rewritten without it (a later run that trusted it would list a missing file).
   EXPECT_EQ(test::slurp(db / "index.json").find("\"b.glb\""), std::string::npos);
-  // No temporary file left behind.
-  for (const auto& e : fs::directory_iterator(db)) EXPECT_NE(e.path().filename().string()[0], '.') << e.path();
+  // No temporary file left behind (.lock is the database's lock file, there for good).
+  for (const auto& e : fs::directory_iterator(db))
+    if (e.path().filename() != ".lock") {
+      EXPECT_NE(e.path().filename().string()[0], '.') << e.path();
+    }
 }
 
 TEST_F(DbCli, RenameKeepsTheBytesUnderTheNewName) {
