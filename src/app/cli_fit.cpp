@@ -217,7 +217,7 @@ int runFit(std::span<const std::string_view> args) {
                               {"seconds", r.seconds},      {"head_right", r.headRight},
                               {"tilt_degrees", r.tiltDegrees},
                               {"size", {target.width, target.height}}, {"total_seconds", since(t0)}};
-  std::cout << out.dump() << std::endl;
+  printJson(out);
   return 0;
 }
 
