@@ -124,6 +124,33 @@ void outlineTips(const std::array<glm::dvec2, kCanonOutlinePoints>& o, glm::dvec
   }
 }
 
+// Where x (canonical) lies between the section stations x_k = (k + 0.5) / K_c, clamped to the first and last:
+// section k, fraction t towards k + 1.
+struct Station {
+  int k;
+  double t;
+};
+Station stationAt(double x) {
+  const double f = std::clamp(x * kCanonSections - 0.5, 0.0, kCanonSections - 1.0);
+  const int k = std::min(static_cast<int>(f), kCanonSections - 2);
+  return {k, f - k};
+}
+double alongStations(const std::array<double, kCanonSections>& v, double x) {
+  const Station s = stationAt(x);
+  return v[s.k] + s.t * (v[s.k + 1] - v[s.k]);
+}
+
+// The loft's apexes (bodyMesh): the extreme points along the axis of an outline spline sampled at 16 points per
+// control point; here for a spline in the canonical frame (x along the axis).
+void loftTips(const ClosedBSpline& outline, glm::dvec2& tail, glm::dvec2& snout) {
+  const std::vector<glm::dvec2> pts = outline.sample(16 * outline.size());
+  tail = snout = pts.front();
+  for (const glm::dvec2 p : pts) {
+    if (p.x < tail.x) tail = p;
+    if (p.x > snout.x) snout = p;
+  }
+}
+
 // Vertical extent of the body at x (canonical), for the texture layout.
 struct BodyProfile {
   std::array<double, kCanonSections> lo{}, hi{};
@@ -131,6 +158,11 @@ struct BodyProfile {
   explicit BodyProfile(const CanonicalModel& m) {
     for (int k = 0; k < kCanonSections; ++k) sectionExtent(m.sections[k], lo[k], hi[k]);
     outlineTips(m.outline, tailTip, snoutTip);
+  }
+  // With the given tips instead of the outline points' (the loft's apexes, for the exact side-view silhouette).
+  BodyProfile(const CanonicalModel& m, glm::dvec2 tail, glm::dvec2 snout) : BodyProfile(m) {
+    tailTip = tail;
+    snoutTip = snout;
   }
   static double xk(int k) { return (k + 0.5) / kCanonSections; }
   bool at(double x, double& l, double& h) const {
@@ -151,6 +183,69 @@ struct BodyProfile {
       h = hi[k] + t * (hi[k + 1] - hi[k]);
     }
     return h > l;
+  }
+  // The extent at x clamped to the section stations (never degenerate at the tips): rootBody's reference.
+  void band(double x, double& l, double& h) const {
+    l = alongStations(lo, x);
+    h = alongStations(hi, x);
+  }
+  // The silhouette polygon: tail tip, lower points of sections 0..K_c-1, snout tip, upper points K_c-1..0 (closed).
+  std::vector<glm::dvec2> polygon() const {
+    std::vector<glm::dvec2> p;
+    p.reserve(2 * kCanonSections + 2);
+    p.push_back(tailTip);
+    for (int k = 0; k < kCanonSections; ++k) p.push_back({xk(k), lo[k]});
+    p.push_back(snoutTip);
+    for (int k = kCanonSections - 1; k >= 0; --k) p.push_back({xk(k), hi[k]});
+    return p;
+  }
+  // One side of the silhouette from the tail tip to the snout tip (upper: the hi points, lower: the lo points).
+  std::vector<glm::dvec2> side(bool upper) const {
+    std::vector<glm::dvec2> pts;
+    pts.reserve(kCanonSections + 2);
+    pts.push_back(tailTip);
+    for (int k = 0; k < kCanonSections; ++k) pts.push_back({xk(k), upper ? hi[k] : lo[k]});
+    pts.push_back(snoutTip);
+    return pts;
+  }
+  // CanonicalFin::rootOutline of a point: where on the silhouette its nearest silhouette point lies (see blend.h).
+  double tauOf(glm::dvec2 p) const {
+    double best = std::numeric_limits<double>::infinity(), tau = 0.0;
+    for (const bool upper : {false, true}) {
+      const std::vector<glm::dvec2> pts = side(upper);
+      for (std::size_t i = 0; i + 1 < pts.size(); ++i) {
+        const glm::dvec2 a = pts[i], ab = pts[i + 1] - a;
+        const double l2 = glm::dot(ab, ab);
+        const double t = l2 > 0.0 ? std::clamp(glm::dot(p - a, ab) / l2, 0.0, 1.0) : 0.0;
+        const double d = glm::length(p - (a + t * ab));
+        if (d < best) {
+          best = d;
+          // x between the stations; along an end segment (tip to first/last station) by its length instead, over
+          // the same x range, so points up a steep tail end stay apart.
+          const double u = i == 0 ? tailTip.x + t * (xk(0) - tailTip.x)
+                           : i + 2 == pts.size() ? xk(kCanonSections - 1) + t * (snoutTip.x - xk(kCanonSections - 1))
+                                                 : a.x + t * ab.x;
+          tau = upper ? u : -u;
+        }
+      }
+    }
+    return tau;
+  }
+  // The silhouette point at rootOutline tau (the inverse of tauOf for points on the silhouette).
+  glm::dvec2 pointAt(double tau) const {
+    const std::vector<glm::dvec2> pts = side(tau >= 0.0);
+    const double u = std::abs(tau), x0 = xk(0), x1 = xk(kCanonSections - 1);
+    if (u <= x0) {
+      const double t = x0 > tailTip.x ? std::clamp((u - tailTip.x) / (x0 - tailTip.x), 0.0, 1.0) : 1.0;
+      return pts[0] + t * (pts[1] - pts[0]);
+    }
+    if (u >= x1) {
+      const double t = snoutTip.x > x1 ? std::clamp((u - x1) / (snoutTip.x - x1), 0.0, 1.0) : 0.0;
+      return pts[kCanonSections] + t * (pts[kCanonSections + 1] - pts[kCanonSections]);
+    }
+    double l = 0.0, h = 0.0;
+    band(u, l, h);
+    return {u, tau >= 0.0 ? h : l};
   }
 };
 
@@ -216,19 +311,60 @@ PixelWindow pixelWindowOf(const std::vector<glm::dvec2>& pts, int W, int H) {
           std::min(W - 1, static_cast<int>(hi.x) + 2), std::min(H - 1, static_cast<int>(hi.y) + 2)};
 }
 
-CanonicalFin canonFin(const FinModel& f, const Mapper& mp, bool headRight) {
+// Even-odd point-in-polygon.
+template <std::size_t N>
+bool insidePolygon(const std::array<glm::dvec2, N>& poly, glm::dvec2 p) {
+  bool in = false;
+  for (std::size_t i = 0, j = N - 1; i < N; j = i++)
+    if ((poly[i].y > p.y) != (poly[j].y > p.y) &&
+        p.x < (poly[j].x - poly[i].x) * (p.y - poly[i].y) / (poly[j].y - poly[i].y) + poly[i].x)
+      in = !in;
+  return in;
+}
+
+// Distance from p to a closed polygon.
+double distanceToPolygon(const std::vector<glm::dvec2>& poly, glm::dvec2 p) {
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < poly.size(); ++i) {
+    const glm::dvec2 a = poly[i], ab = poly[(i + 1) % poly.size()] - a;
+    const double l2 = glm::dot(ab, ab);
+    const double t = l2 > 0.0 ? std::clamp(glm::dot(p - a, ab) / l2, 0.0, 1.0) : 0.0;
+    best = std::min(best, glm::length(p - (a + t * ab)));
+  }
+  return best;
+}
+
+// n points of an open polyline, equal arc length apart, its first and last point included (all the first point
+// when it has no length).
+void resampleOpen(const std::vector<glm::dvec2>& p, glm::dvec2* out, int n) {
+  std::vector<double> cum(p.size(), 0.0);
+  for (std::size_t i = 1; i < p.size(); ++i) cum[i] = cum[i - 1] + glm::length(p[i] - p[i - 1]);
+  const double total = cum.back();
+  std::size_t seg = 0;
+  for (int k = 0; k < n; ++k) {
+    const double target = total * k / (n - 1);
+    while (seg + 2 < p.size() && cum[seg + 1] < target) ++seg;
+    const double d = p.size() > 1 ? cum[seg + 1] - cum[seg] : 0.0;
+    const double t = d > 0.0 ? std::clamp((target - cum[seg]) / d, 0.0, 1.0) : 0.0;
+    out[k] = p.size() > 1 ? p[seg] + t * (p[seg + 1] - p[seg]) : p[0];
+  }
+}
+
+CanonicalFin canonFin(const FinModel& f, const Mapper& mp, bool headRight, const BodyProfile& prof,
+                      const std::array<glm::dvec2, kCanonOutlinePoints>& body) {
   CanonicalFin c;
   c.present = true;
   c.paired = f.paired;
   glm::dvec2 A = mp.toCanon(f.baseA), B = mp.toCanon(f.baseB);
   const std::vector<glm::dvec2> dense = f.outline.sample(std::max(64, 16 * f.outline.size()));
-  std::vector<glm::dvec2> cd(dense.size());
+  const std::size_t n = dense.size();
+  std::vector<glm::dvec2> cd(n);
   glm::dvec2 centroid(0.0);
-  for (std::size_t i = 0; i < dense.size(); ++i) {
+  for (std::size_t i = 0; i < n; ++i) {
     cd[i] = mp.toCanon(dense[i]);
     centroid += cd[i];
   }
-  centroid /= static_cast<double>(cd.size());
+  centroid /= static_cast<double>(n);
   FinFrame fr;
   fr.mid = 0.5 * (A + B);
   glm::dvec2 d = B - A;
@@ -240,14 +376,39 @@ CanonicalFin canonFin(const FinModel& f, const Mapper& mp, bool headRight) {
   }
   fr.X = d;
   fr.Y = {-d.y, d.x};
-  std::vector<glm::dvec2> local(cd.size());
-  for (std::size_t i = 0; i < cd.size(); ++i) local[i] = fr.toLocal(cd[i]);
-  if (polygonArea(local) < 0.0) std::reverse(local.begin(), local.end());
-  const glm::dvec2 start = fr.toLocal(A);
-  std::size_t best = 0;
-  for (std::size_t i = 1; i < local.size(); ++i)
-    if (glm::length(local[i] - start) < glm::length(local[best] - start)) best = i;
-  resampleClosed(local, best, c.outline);
+  c.flank = insidePolygon(body, centroid);
+  // The two arcs between the samples nearest the base ends; the root is the one along the body (see blend.h).
+  std::size_t ia = 0, ib = 0;
+  for (std::size_t i = 1; i < n; ++i) {
+    if (glm::length(cd[i] - A) < glm::length(cd[ia] - A)) ia = i;
+    if (glm::length(cd[i] - B) < glm::length(cd[ib] - B)) ib = i;
+  }
+  if (ib == ia) ib = (ia + 1) % n;
+  auto arc = [&](std::size_t from, std::size_t to, bool forwards) {
+    std::vector<glm::dvec2> out;
+    for (std::size_t i = from;; i = forwards ? (i + 1) % n : (i + n - 1) % n) {
+      out.push_back(cd[i]);
+      if (i == to) break;
+    }
+    return out;
+  };
+  const std::vector<glm::dvec2> silhouette = prof.polygon();
+  auto score = [&](const std::vector<glm::dvec2>& a) {
+    double sum = 0.0;
+    for (const glm::dvec2 q : a) sum += c.flank ? -q.x : distanceToPolygon(silhouette, q);
+    return sum / static_cast<double>(a.size());
+  };
+  std::vector<glm::dvec2> root = arc(ia, ib, true), edge = arc(ib, ia, true);
+  if (std::vector<glm::dvec2> back = arc(ia, ib, false); score(back) < score(root)) {
+    root = std::move(back);
+    edge = arc(ib, ia, false);
+  }
+  for (glm::dvec2& q : root) q = fr.toLocal(q);
+  for (glm::dvec2& q : edge) q = fr.toLocal(q);
+  resampleOpen(root, c.outline.data(), kCanonFinRootPoints);
+  std::array<glm::dvec2, kCanonFinEdgePoints + 2> e{};
+  resampleOpen(edge, e.data(), kCanonFinEdgePoints + 2);
+  std::copy(e.begin() + 1, e.end() - 1, c.outline.begin() + kCanonFinRootPoints);
   c.baseHalf = 0.5 * glm::length(B - A);
   c.attach = fr.mid;
   c.baseDir = d;
@@ -269,6 +430,14 @@ CanonicalFin canonFin(const FinModel& f, const Mapper& mp, bool headRight) {
         sampleRGBA(f.texture, p.x, p.y, v);
         putRGBA(c.texture, i, j, v);
       }
+  }
+  // The root in body coordinates.
+  for (int r = 0; r < kCanonFinRootPoints; ++r) {
+    const glm::dvec2 q = fr.toCanon(c.outline[r]);
+    c.rootOutline[r] = prof.tauOf(q);
+    double l = 0.0, h = 0.0;
+    prof.band(q.x, l, h);
+    c.rootBody[r] = {q.x, h > l ? (q.y - l) / (h - l) : 0.5};
   }
   return c;
 }
@@ -351,11 +520,18 @@ CanonicalModel toCanonical(const FishModel& model) {
     }
   }
 
+  // Fins, with their roots in body coordinates over the model's own side-view silhouette (the loft's apexes as
+  // bodyMesh puts them).
+  ClosedBSpline canonOutline = model.bodyOutline;
+  for (glm::dvec2& q : canonOutline.control) q = mp.toCanon(q);  // the spline is affine-invariant
+  glm::dvec2 tailApex, snoutApex;
+  loftTips(canonOutline, tailApex, snoutApex);
+  const BodyProfile prof(c, tailApex, snoutApex);
   for (const FinModel& f : model.fins) {
     const int slot = finSlot(f.kind);
     if (slot < 0) dataError("toCanonical: a fin of kind " + std::string(partName(f.kind)));
     if (c.fins[slot].present) dataError("toCanonical: two " + std::string(partName(f.kind)) + " fins");
-    c.fins[slot] = canonFin(f, mp, model.axis.headRight);
+    c.fins[slot] = canonFin(f, mp, model.axis.headRight, prof, c.outline);
   }
   return c;
 }
@@ -467,6 +643,223 @@ FishModel fromCanonical(const CanonicalModel& cm, const FromCanonicalOptions& op
 
 namespace {
 
+// Depth v of the canonical body's surface at p (body lengths, before depthScale), with sectionDepthAt's inset:
+// linear between the two nearest section stations (clamped at the ends), as fish::surfaceDepth does for a model.
+double canonSurfaceDepth(const CanonicalModel& m, glm::dvec2 p, double inset) {
+  const Station st = stationAt(p.x);
+  ClosedBSpline sp;
+  auto at = [&](int k) {
+    sp.control.assign(m.sections[k].shape.begin(), m.sections[k].shape.end());
+    return sectionDepthAt(sp, p.y - m.sections[k].offset, inset);
+  };
+  return (1.0 - st.t) * at(st.k) + st.t * at(st.k + 1);
+}
+
+// The body's slice at depth z0 > 0 seen from the side: per section station, the u range (+ offset) of its ring
+// polygon (the loft's kCanonSectionSamples samples) where v >= z0; linear between stations, clamped at the ends.
+// A section not that deep contributes the u of its deepest sample. At z0 = 0 it would be BodyProfile's extent.
+struct SliceProfile {
+  std::array<double, kCanonSections> lo{}, hi{};
+  SliceProfile(const CanonicalModel& m, double z0) {
+    ClosedBSpline sp;
+    std::vector<glm::dvec2> pts;
+    for (int k = 0; k < kCanonSections; ++k) {
+      sp.control.assign(m.sections[k].shape.begin(), m.sections[k].shape.end());
+      sp.sampleInto(kCanonSectionSamples, pts);
+      double l = std::numeric_limits<double>::infinity(), h = -l;
+      glm::dvec2 deepest = pts[0];
+      for (std::size_t i = 0; i < pts.size(); ++i) {
+        const glm::dvec2 a = pts[i], b = pts[(i + 1) % pts.size()];
+        if (a.y > deepest.y) deepest = a;
+        if (a.y >= z0) {
+          l = std::min(l, a.x);
+          h = std::max(h, a.x);
+        }
+        if ((a.y >= z0) != (b.y >= z0)) {
+          const double u = a.x + (z0 - a.y) / (b.y - a.y) * (b.x - a.x);
+          l = std::min(l, u);
+          h = std::max(h, u);
+        }
+      }
+      if (l > h) l = h = deepest.x;
+      lo[k] = l + m.sections[k].offset;
+      hi[k] = h + m.sections[k].offset;
+    }
+  }
+  double at(double x, bool upper) const { return alongStations(upper ? hi : lo, x); }
+};
+
+// Mean value coordinates of p with respect to a closed polygon (Floater 2003; for any simple polygon, inside and
+// near it, Hormann & Floater 2006): weights summing to 1 that reproduce p from the vertices. False where they are
+// undefined (a sum of weights ~0, far outside a concave polygon).
+template <std::size_t N>
+bool meanValueCoordinates(const std::array<glm::dvec2, N>& poly, glm::dvec2 p, std::array<double, N>& lambda) {
+  std::array<glm::dvec2, N> sv{};
+  std::array<double, N> r{}, t{};
+  for (std::size_t j = 0; j < N; ++j) {
+    sv[j] = poly[j] - p;
+    r[j] = glm::length(sv[j]);
+    if (r[j] < 1e-12) {  // on a vertex
+      lambda.fill(0.0);
+      lambda[j] = 1.0;
+      return true;
+    }
+  }
+  for (std::size_t j = 0; j < N; ++j) {
+    const std::size_t k = (j + 1) % N;
+    const double A = cross2(sv[j], sv[k]), D = glm::dot(sv[j], sv[k]);
+    if (std::abs(A) < 1e-14 * r[j] * r[k] && D < 0.0) {  // on edge j
+      lambda.fill(0.0);
+      lambda[j] = r[k] / (r[j] + r[k]);
+      lambda[k] = r[j] / (r[j] + r[k]);
+      return true;
+    }
+    // tan(alpha_j / 2), signed, in its well-conditioned form.
+    t[j] = D > 0.0 ? A / (r[j] * r[k] + D) : (r[j] * r[k] - D) / A;
+  }
+  double sum = 0.0;
+  for (std::size_t j = 0; j < N; ++j) {
+    lambda[j] = (t[(j + N - 1) % N] + t[j]) / r[j];
+    sum += lambda[j];
+  }
+  if (!(std::abs(sum) > 1e-12) || !std::isfinite(sum)) return false;
+  for (double& l : lambda) l /= sum;
+  return true;
+}
+
+// The texture of a blended fin whose outline is `outline` (fin-local): each texel's point, in mean value
+// coordinates of that outline, taken to the same coordinates of each contributing fin's outline (the outlines
+// correspond point for point) and sampled from its texture; weighted by `w` (those without a texture left out,
+// the rest renormalised). So the texture follows the outline however the blend and its re-attachment moved it.
+// Empty when no contributor has a texture.
+Image finTextureThroughOutlines(const std::array<glm::dvec2, kCanonFinPoints>& outline,
+                                const std::vector<const CanonicalFin*>& fins, const std::vector<double>& w) {
+  struct Source {
+    const CanonicalFin* fin;
+    double w;
+    glm::dvec2 lo, ext;
+  };
+  std::vector<Source> src;
+  double total = 0.0;
+  for (std::size_t i = 0; i < fins.size(); ++i) {
+    if (fins[i]->texture.empty() || !(w[i] > 0.0)) continue;
+    glm::dvec2 lo, hi;
+    boundsOf(fins[i]->outline, lo, hi);
+    if (!(hi.x > lo.x) || !(hi.y > lo.y)) continue;
+    src.push_back({fins[i], w[i], lo, hi - lo});
+    total += w[i];
+  }
+  if (src.empty()) return {};
+  glm::dvec2 lo, hi;
+  boundsOf(outline, lo, hi);
+  Image tex(kCanonFinTex, kCanonFinTex, 4);
+  std::array<double, kCanonFinPoints> lambda{};
+  for (int j = 0; j < kCanonFinTex; ++j)
+    for (int i = 0; i < kCanonFinTex; ++i) {
+      const glm::dvec2 l(lo.x + (i + 0.5) / kCanonFinTex * (hi.x - lo.x),
+                         hi.y - (j + 0.5) / kCanonFinTex * (hi.y - lo.y));
+      double acc[4] = {0.0, 0.0, 0.0, 0.0};
+      if (meanValueCoordinates(outline, l, lambda))
+        for (const Source& s : src) {
+          glm::dvec2 q(0.0);
+          for (int k = 0; k < kCanonFinPoints; ++k) q += lambda[k] * s.fin->outline[k];
+          double v[4];
+          sampleRGBA(s.fin->texture, (q.x - s.lo.x) / s.ext.x * kCanonFinTex - 0.5,
+                     (s.lo.y + s.ext.y - q.y) / s.ext.y * kCanonFinTex - 0.5, v);
+          for (int c = 0; c < 4; ++c) acc[c] += s.w / total * v[c];
+        }
+      putRGBA(tex, i, j, acc);
+    }
+  return tex;
+}
+
+// The warp's displacement at fraction u in [0, 1] along the root (linear between the root samples).
+glm::dvec2 rootDisplacement(const std::array<glm::dvec2, kCanonFinRootPoints>& d, double u) {
+  const double f = std::clamp(u, 0.0, 1.0) * (kCanonFinRootPoints - 1);
+  const int r = std::min(static_cast<int>(f), kCanonFinRootPoints - 2);
+  return d[r] + (f - r) * (d[r + 1] - d[r]);
+}
+
+// Rebuilds a blended fin's root on the blended body `body` (profile `prof`), see blend.h.
+void reattachFin(CanonicalFin& f, const CanonicalModel& body, const BodyProfile& prof) {
+  constexpr int R = kCanonFinRootPoints;
+  // The rebuilt root as a polyline (canonical frame): for a root along the outline the outline itself between its
+  // ends (the root samples plus the outline's vertices between them), so that it follows the outline exactly
+  // whatever the samples' spacing; across the flank the samples.
+  std::vector<glm::dvec2> path;
+  if (!f.flank) {
+    std::vector<double> taus;
+    for (int r = 0; r < R; ++r) {
+      const double t = f.rootOutline[r];
+      if (r > 0) {
+        // The outline's vertices strictly between the previous sample and this one, in order: tau runs along the
+        // outline from the snout over the belly (-), through the tail tip (0), over the back (+) to the snout.
+        const double prev = taus.back(), lo = std::min(prev, t), hi = std::max(prev, t);
+        std::vector<double> between;
+        if (lo < 0.0 && hi > 0.0) between.push_back(0.0);
+        for (int k = 0; k < kCanonSections; ++k)
+          for (const double v : {-BodyProfile::xk(k), BodyProfile::xk(k)})
+            if (v > lo && v < hi) between.push_back(v);
+        std::sort(between.begin(), between.end());
+        if (t < prev) std::reverse(between.begin(), between.end());
+        taus.insert(taus.end(), between.begin(), between.end());
+      }
+      taus.push_back(t);
+    }
+    for (const double t : taus) path.push_back(prof.pointAt(t));
+    if (f.paired) {
+      // As attachFins: the surface depth at the base midpoint, inset from the outline; then the root goes where the
+      // surface is that deep (the slice's outline), not in front of the body at the silhouette.
+      const double z0 = canonSurfaceDepth(body, 0.5 * (path.front() + path.back()), kPairedFinInset);
+      f.depth = z0;
+      if (z0 > 0.0) {
+        const SliceProfile slice(body, z0);
+        for (std::size_t i = 0; i < path.size(); ++i) path[i].y = slice.at(path[i].x, taus[i] >= 0.0);
+      }
+    }
+  } else {
+    for (int r = 0; r < R; ++r) {
+      double l = 0.0, h = 0.0;
+      prof.band(f.rootBody[r].x, l, h);
+      path.push_back({f.rootBody[r].x, l + f.rootBody[r].y * (h - l)});
+    }
+    if (f.paired) {
+      double mn = std::numeric_limits<double>::infinity(), mx = -mn;
+      for (const glm::dvec2 t : path) {
+        const double v = canonSurfaceDepth(body, t, kPairedFinInset);
+        mn = std::min(mn, v);
+        mx = std::max(mx, v);
+      }
+      f.depth = 0.5 * (mn + mx);
+    }
+  }
+  const glm::dvec2 d = path.back() - path.front();
+  const double len = glm::length(d);
+  if (!(len > 1e-9) || !(f.baseHalf > 1e-12) || !std::isfinite(len)) return;  // no base line to rebuild on
+  const FinFrame nf{0.5 * (path.front() + path.back()), d / len, glm::dvec2(-d.y, d.x) / len};
+  const double bh = f.baseHalf;
+  // The blended outline in the new fin-local frame (the base line's midpoint and direction now those of the rebuilt
+  // root); the root points go to the rebuilt root, evenly spaced along it (the samples bunch up where a source root
+  // curled away from its body).
+  std::array<glm::dvec2, kCanonFinPoints> out = f.outline;
+  for (glm::dvec2& q : path) q = nf.toLocal(q);
+  std::array<glm::dvec2, R> newRoot{};
+  resampleOpen(path, newRoot.data(), R);
+  std::array<glm::dvec2, R> disp{};
+  for (int r = 0; r < R; ++r) {
+    disp[r] = newRoot[r] - out[r];
+    out[r] = newRoot[r];
+  }
+  // The free edge moves with the root at its place along the (old) base, so the fin keeps its height above its
+  // root; what overhangs the base's ends (a caudal fin's lobes) moves with that end, keeping its size.
+  for (int j = R; j < kCanonFinPoints; ++j)
+    out[j] += rootDisplacement(disp, (std::clamp(out[j].x, -bh, bh) + bh) / (2.0 * bh));
+  f.outline = out;
+  f.attach = nf.mid;
+  f.baseDir = nf.X;
+  f.baseHalf = 0.5 * len;
+}
+
 // acc += w * x for the length-like quantities of a section/fin.
 void addSection(CanonicalSection& acc, const CanonicalSection& s, double w) {
   acc.offset += w * s.offset;
@@ -545,22 +938,30 @@ CanonicalModel blend(const std::vector<const CanonicalModel*>& models, const std
     for (std::size_t i = 0; i < n; ++i) imgs[i] = &models[i]->bodyTexture;
     out.bodyTexture = blendImages(imgs, wn);
   }
+  // A body that is a blend of two or more models gets its fins re-attached (one model's fins are already on it).
+  const bool reattach = std::count_if(wn.begin(), wn.end(), [](double w) { return w > 0.0; }) > 1;
+  glm::dvec2 tailApex, snoutApex;
+  loftTips(interpolatingSpline(std::vector<glm::dvec2>(out.outline.begin(), out.outline.end())), tailApex, snoutApex);
+  const BodyProfile prof(out, tailApex, snoutApex);
 
   // Fins: the missing-fin rule (see blend.h).
   for (std::size_t slot = 0; slot < kCanonFinKinds.size(); ++slot) {
-    double has = 0.0, pairedW = 0.0;
+    double has = 0.0, pairedW = 0.0, flankW = 0.0;
     for (std::size_t i = 0; i < n; ++i)
       if (models[i]->fins[slot].present) {
         has += wn[i];
         if (models[i]->fins[slot].paired) pairedW += wn[i];
+        if (models[i]->fins[slot].flank) flankW += wn[i];
       }
     if (!(has >= 0.5)) continue;
     CanonicalFin& f = out.fins[slot];
     f.present = true;
     f.paired = pairedW >= 0.5 * has;
+    f.flank = flankW >= 0.5 * has;
     f.baseDir = {0.0, 0.0};
     std::vector<const Image*> imgs;
     std::vector<double> iw;
+    std::vector<const CanonicalFin*> owners;
     int contributors = 0;
     for (std::size_t i = 0; i < n; ++i) {
       const CanonicalFin& g = models[i]->fins[slot];
@@ -577,14 +978,24 @@ CanonicalModel blend(const std::vector<const CanonicalModel*>& models, const std
       f.settings.up += wlen * g.settings.up;
       f.settings.openingDegrees += a * g.settings.openingDegrees;
       f.settings.tiltDegrees += a * g.settings.tiltDegrees;
+      for (int r = 0; r < kCanonFinRootPoints; ++r) {
+        f.rootOutline[r] += a * g.rootOutline[r];
+        f.rootBody[r] += a * g.rootBody[r];
+      }
       imgs.push_back(&g.texture);
       iw.push_back(a);
+      owners.push_back(&g);
     }
     const double len = glm::length(f.baseDir);
     // Exactly one contributor keeps its (unit) direction bit for bit; otherwise re-normalise.
     if (len > 0.0 && contributors > 1) f.baseDir /= len;
     if (!(len > 0.0)) f.baseDir = {1.0, 0.0};
-    f.texture = blendImages(imgs, iw);
+    if (reattach) {
+      reattachFin(f, out, prof);
+      f.texture = finTextureThroughOutlines(f.outline, owners, iw);
+    } else {
+      f.texture = blendImages(imgs, iw);  // one model's fin: its texture, bit for bit
+    }
   }
   return out;
 }

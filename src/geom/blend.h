@@ -26,7 +26,9 @@ inline constexpr int kCanonSections = 40;        // K_c sections at x = (k + 0.5
 inline constexpr int kCanonSectionPoints = 8;    // M_c control points per section (orientation of BodySection)
 inline constexpr int kCanonSectionSamples = 32;  // S of the loft (ModelParams::sectionSamples) fromCanonical uses
 inline constexpr int kCanonOutlinePoints = 64;   // body outline: points ON the curve, by arc length
-inline constexpr int kCanonFinPoints = 32;       // fin outline: points ON the curve, by arc length
+inline constexpr int kCanonFinRootPoints = 32;   // fin outline: points ON the root, by arc length
+inline constexpr int kCanonFinEdgePoints = 64;   // fin outline: points ON the free edge, by arc length
+inline constexpr int kCanonFinPoints = kCanonFinRootPoints + kCanonFinEdgePoints;  // see CanonicalFin::outline
 inline constexpr int kCanonBodyTexW = 256, kCanonBodyTexH = 128;  // body texture, see CanonicalModel::bodyTexture
 inline constexpr int kCanonFinTex = 64;          // fin texture, kCanonFinTex x kCanonFinTex RGBA
 // The fin kinds in their fixed slot order (CanonicalModel::fins[i] is kind kCanonFinKinds[i]).
@@ -54,9 +56,16 @@ struct CanonicalFin {
   bool present = false;  // false: the model has no fin of this kind; the fin is then CanonicalFin{}
   bool paired = false;   // pectoral and pelvic: mirrored twin (FinModel::paired)
   // Fin-local frame, body lengths: origin = base line midpoint, x = unit base direction, y = x turned a quarter
-  // turn counter-clockwise in the canonical frame; the base ends are ordered so the fin lies on the +y side.
-  // outline[0] is the outline point nearest the base start (-baseHalf, 0); the points run counter-clockwise (so
-  // first along the base to its end, then round the free edge), kCanonFinPoints of them, equal arc length apart.
+  // turn counter-clockwise in the canonical frame; the base ends are ordered so the fin's outline centroid lies on
+  // the +y side (base start at (-baseHalf, 0), base end at (+baseHalf, 0)).
+  // Outline, points on the curve: outline[0 .. kCanonFinRootPoints - 1] are the fin's root, from the base start to
+  // the base end, equal arc length apart (both ends included); the remaining kCanonFinEdgePoints run round the free
+  // edge from the base end back to the start, equal arc length apart (ends excluded). So blends pair root with
+  // root and free edge with free edge. The root is, of the two outline arcs between the base ends, the one along
+  // the body, as attachFins found it: for a flank fin (below) the one towards the head (larger mean x), else the one
+  // nearer the body's side-view silhouette (mean distance). Counter-clockwise for a fin wholly on the +y side;
+  // a fin may straddle its base line (a pelvic fin lying along the belly), then it may run either way.
+  // blend() moves the points when it re-attaches a fin (see there): they are then no longer equally spaced.
   std::array<glm::dvec2, kCanonFinPoints> outline{};
   double baseHalf = 0.0;      // half the base line's length, body lengths
   glm::dvec2 attach{0.0};     // base midpoint in the canonical frame (x along the axis, y offset up)
@@ -68,6 +77,26 @@ struct CanonicalFin {
   // RGBA kCanonFinTex^2 over the fin-local bounding box of `outline` (row 0 = max y, column 0 = min x), texel
   // centres sampled bilinearly from the fin texture.
   Image texture;
+  // How the root (outline[0 .. kCanonFinRootPoints - 1]) sits on the body, in body coordinates: what blend()
+  // re-attaches a fin by. They refer to the model's side-view body silhouette: the loft's z = 0 outline, i.e. the
+  // tail tip, the lowest ring sample of sections 0..K_c-1 (at x = (k + 0.5) / K_c), the snout tip, the highest ring
+  // samples back to section 0, joined by straight lines (lo(x) below and hi(x) above; they meet at the tips):
+  //  - rootOutline[r]: where on that outline the root point's nearest outline point lies: tau = +x on the upper
+  //    side (hi), -x on the lower one (lo), so a caudal root crossing the tail tip runs continuously through
+  //    tau ~ 0; except that along the two end segments (tail tip to the first station, last station to the snout
+  //    tip) x is replaced by the same x range spread evenly over the segment's length, so that a caudal root up a
+  //    steep tail end keeps its spacing. Used for fins attached along the outline: median fins, and paired fins
+  //    outside the body's outline (most pelvic fins).
+  //  - rootBody[r]: (x, h) of the root point, h = (y - lo(xc)) / (hi(xc) - lo(xc)) its height fraction between the
+  //    lower and upper silhouette at xc = x clamped to the section stations [0.5 / K_c, 1 - 0.5 / K_c]. Used for
+  //    fins on the flank.
+  //  - flank: the builder's test for a fin on the flank (attachFins): the outline's centroid lies inside the body
+  //    outline (a pectoral fin, usually).
+  // The small offsets between a built fin's root and its body (the builder's 3 px base band, segmentation gaps)
+  // are not kept: a blend puts the root exactly on the blended body.
+  std::array<double, kCanonFinRootPoints> rootOutline{};
+  std::array<glm::dvec2, kCanonFinRootPoints> rootBody{};
+  bool flank = false;
   bool operator==(const CanonicalFin&) const = default;
 };
 
@@ -91,8 +120,9 @@ struct CanonicalModel {
 // interpolated linearly along x (centre offset, a, b, control points; a model built with K = K_c copies its sections
 // exactly; beyond a model's first/last section the size shrinks as sqrt(distance) to zero at the outline's tip; a
 // control point count other than M_c is refitted: sampled and least-squares fitted), the outline and fin outlines
-// resampled by arc length, fins into their kind's slot (a second fin of one kind: DataErr), textures resampled
-// bilinearly.
+// resampled by arc length (a fin's root and free edge each, see CanonicalFin::outline), fin roots in body
+// coordinates over the model's own side-view silhouette (its loft apexes as tips), fins into their kind's slot (a
+// second fin of one kind: DataErr), textures resampled bilinearly.
 CanonicalModel toCanonical(const FishModel& model);
 
 struct FromCanonicalOptions {
@@ -106,9 +136,9 @@ struct FromCanonicalOptions {
 };
 // A FishModel that fish::checkModel accepts: params.sections = K_c, sectionPoints = M_c, outline/fin splines that
 // interpolate the canonical points (control points solved from the cyclic interpolation system), fin base lines and
-// depths from the canonical fins (attachFins is NOT re-run: the blended base lines are kept), photo-size textures
-// painted from the canonical textures (alpha = inside the outline). Throws fish::Error(DataErr) for a frame with a
-// non-positive size or length, or non-finite numbers.
+// depths from the canonical fins (attachFins is NOT re-run: a blend's fins are already re-attached by blend()),
+// photo-size textures painted from the canonical textures (alpha = inside the outline). Throws fish::Error(DataErr)
+// for a frame with a non-positive size or length, or non-finite numbers.
 FishModel fromCanonical(const CanonicalModel& model, const FromCanonicalOptions& options = {});
 
 // Weighted average of every canonical quantity (textures per channel, rounded to nearest).
@@ -120,10 +150,31 @@ FishModel fromCanonical(const CanonicalModel& model, const FromCanonicalOptions&
 //  - Missing-fin rule: fin kind f is blended among the models that have it, their weights renormalised to sum 1
 //    among themselves; it is present in the result only when those models' share of the total weight,
 //    sum_{has f} w_i / sum_i w_i, is >= 1/2 (so a fin that half the blend has is kept).
-//  - paired: of the present models, the weighted majority (ties: paired).
+//  - paired, flank: of the present models, the weighted majority (ties: paired; flank).
+//  - Fins re-attached: when two or more models have a weight > 0, every present fin's root is rebuilt on the
+//    blended body from the blended body coordinates (CanonicalFin::rootOutline / rootBody), so no fin floats off or
+//    sinks into a body that is not its own:
+//      median fins (dorsal, adipose, caudal, anal): the root samples go onto the blended side-view outline at their
+//        blended tau;
+//      paired fins along the outline: the same, then the fin's depth is the builder's (the body surface's depth at
+//        the base midpoint, kPairedFinInset inside the outline) and the samples move up or down, at their x, onto
+//        the outline of the body's slice at that depth (where the surface is that deep), so the root touches the
+//        surface in 3D instead of standing off the belly;
+//      flank fins: the samples go to their blended (x, h) on the blended body; the depth is the midrange of the
+//        body surface's depth under them (kPairedFinInset-clamped), halving the planar fin's unavoidable mismatch
+//        on a curved flank.
+//    The root points (outline[0 .. kCanonFinRootPoints - 1]) are put there, evenly spaced along the rebuilt root
+//    (blended samples bunch up where a built root curled away from its body); the new base line joins its ends
+//    (attach, baseDir, baseHalf follow; the fin-local outline is carried over into the new frame); the free edge
+//    moves with the root point at its place along the base (so the fin keeps its height above its root; what
+//    overhangs the base's ends, a caudal fin's lobes, moves with that end and keeps its size). The texture of a
+//    re-attached fin is sampled through mean value coordinates of its outline from each contributor's fin (the
+//    outlines correspond point for point), so it follows the outline wherever the blend and re-attachment put it.
 //  - frame: the frame of the model with the largest weight (the first such); depthRatio/depthScale blended
 //    (always normalised).
-// A weight of exactly 1 on one model and 0 on the others returns that model bit for bit (0 * x + 1 * y == y).
+// A weight of exactly 1 on one model and 0 on the others returns that model bit for bit (0 * x + 1 * y == y; its
+// fins are its own, so they are not re-attached). Hence the first step away from a one-hot weight moves each fin's
+// root by the offset the builder left (up to ~3 px), and a paired fin along the belly up onto the surface.
 CanonicalModel blend(const std::vector<const CanonicalModel*>& models, const std::vector<double>& weights,
                      bool normalise = true);
 

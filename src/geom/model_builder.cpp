@@ -218,9 +218,10 @@ SplineFitResult fitPart(const Contour& c, Part p, int controlPoints, int maxPoin
 
 bool isPaired(Part p) { return p == Part::Pectoral || p == Part::Pelvic; }
 
-// Largest v of a section curve at section-local u (0 when u is outside the curve). With `inset` > 0, u is first
-// clamped into the curve's u range shrunk by that fraction of its half-extent at both ends.
-double sectionDepthAt(const ClosedBSpline& shape, double u, double inset = 0.0) {
+}  // namespace
+
+// See model_builder.h.
+double sectionDepthAt(const ClosedBSpline& shape, double u, double inset) {
   constexpr int kSamples = 128;
   const std::vector<glm::dvec2> pts = shape.sample(kSamples);
   if (inset > 0.0) {
@@ -241,6 +242,8 @@ double sectionDepthAt(const ClosedBSpline& shape, double u, double inset = 0.0) 
   }
   return best;
 }
+
+namespace {
 
 // surfaceDepth with the inset above (see pairedFinDepth).
 double surfaceDepthInset(const FishModel& model, glm::dvec2 photo, double inset) {
@@ -263,8 +266,7 @@ double surfaceDepthInset(const FishModel& model, glm::dvec2 photo, double inset)
 // half-height inside the outline. A pelvic fin's base lies on the belly outline, where the surface depth is 0:
 // without the inset the fin and its mirrored twin would share the plane z = 0.
 double pairedFinDepth(const FishModel& model, const FinModel& fin) {
-  constexpr double kInset = 0.1;
-  return surfaceDepthInset(model, 0.5 * (fin.baseA + fin.baseB), kInset);
+  return surfaceDepthInset(model, 0.5 * (fin.baseA + fin.baseB), kPairedFinInset);
 }
 
 std::vector<BodySection> sliceSections(const FishModel& m) {

@@ -72,6 +72,13 @@ bool headRightFromOutline(const ClosedBSpline& outline);
 // BodySection::shape (starts at the top, turns towards +v).
 ClosedBSpline ellipseSection(double a, double b, int controlPoints);
 
+// Largest v of a section curve at section-local u (0 when u is outside the curve), from 128 samples of the curve.
+// With `inset` > 0, u is first clamped into the curve's u range shrunk by that fraction of its half-extent at both
+// ends. Units: those of the curve (photo px for a BodySection, body lengths for a canonical one).
+double sectionDepthAt(const ClosedBSpline& shape, double u, double inset = 0.0);
+// The inset attachFins uses for a paired fin's depth (see attachFins): 10 % of the section's half-height.
+inline constexpr double kPairedFinInset = 0.1;
+
 // Body surface depth v >= 0 (section units, before depthScale) at a photo point: linear interpolation between the
 // two sections nearest along the axis, each giving the largest v of its curve at the point's u; 0 outside.
 double surfaceDepth(const FishModel& model, glm::dvec2 photo);

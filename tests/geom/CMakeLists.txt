@@ -29,3 +29,10 @@ fish_add_gtest(blend_dataset_tests
   SOURCES blend_dataset_test.cpp
   LIBS fish_geom fish_seg
   LABELS unit)
+
+# Fins re-attached on blended bodies: the root-to-body gap of 2- and 3-model blends of the shared fish (segmented
+# from their scribbles and built once per process).
+fish_add_gtest(fin_attach_tests
+  SOURCES fin_attach_test.cpp
+  LIBS fish_geom fish_seg
+  LABELS unit)

@@ -183,12 +183,21 @@ TEST(BlendTest, MissingFinRule) {
   const CanonicalModel& a = fishA();  // dorsal, caudal
   const CanonicalModel& b = fishB();  // caudal, pectoral
   constexpr int dorsal = 0, caudal = 2, pectoral = 5;
-  // Only a has a dorsal: kept while a's share is >= 1/2, and then it is a's fin exactly (renormalised among the
-  // models that have it).
+  // Only a has a dorsal: kept while a's share is >= 1/2, and then it is a's fin (renormalised among the models that
+  // have it: its body coordinates exactly), re-attached on the blended body (so its outline and base line moved).
+  auto sameFinOnAnotherBody = [](const CanonicalFin& got, const CanonicalFin& own) {
+    EXPECT_TRUE(got.present);
+    EXPECT_EQ(got.rootOutline, own.rootOutline);
+    EXPECT_EQ(got.rootBody, own.rootBody);
+    EXPECT_EQ(got.paired, own.paired);
+    EXPECT_EQ(got.flank, own.flank);
+    EXPECT_EQ(got.settings, own.settings);
+    EXPECT_NE(got.outline, own.outline);
+  };
   {
     const CanonicalModel m = blend({&a, &b}, {0.6, 0.4});
     EXPECT_TRUE(m.fins[dorsal].present);
-    EXPECT_EQ(m.fins[dorsal], a.fins[dorsal]);
+    sameFinOnAnotherBody(m.fins[dorsal], a.fins[dorsal]);
     EXPECT_FALSE(m.fins[pectoral].present);
     EXPECT_TRUE(m.fins[caudal].present);
   }
@@ -196,7 +205,7 @@ TEST(BlendTest, MissingFinRule) {
     const CanonicalModel m = blend({&a, &b}, {0.5, 0.5});  // exactly one half: kept
     EXPECT_TRUE(m.fins[dorsal].present);
     EXPECT_TRUE(m.fins[pectoral].present);
-    EXPECT_EQ(m.fins[pectoral], b.fins[pectoral]);
+    sameFinOnAnotherBody(m.fins[pectoral], b.fins[pectoral]);
     EXPECT_TRUE(m.fins[pectoral].paired);
   }
   {
@@ -213,6 +222,59 @@ TEST(BlendTest, MissingFinRule) {
   EXPECT_EQ(m.fins[0].kind, Part::Caudal);
   EXPECT_EQ(m.fins[1].kind, Part::Pectoral);
   EXPECT_EQ(finMeshes(m).size(), 3u);  // the pectoral's twin
+}
+
+// A fin only one model has, on a blend with another body: its root lies on the blended side-view silhouette (the
+// polygon of blendBodyOutline: ring extremes at the section stations, joined by straight lines) and the fin keeps
+// its height above its root.
+TEST(BlendTest, FinReattachedOnTheBlendedSilhouette) {
+  const CanonicalModel& a = fishA();  // dorsal
+  const CanonicalModel tall = toCanonical(synthModel(SynthFish{.exponent = 3.0, .egg = 0.4, .belly = 1.6, .dorsal = false}));
+  constexpr int dorsal = 0;
+  ASSERT_TRUE(a.fins[dorsal].present);
+  ASSERT_FALSE(tall.fins[dorsal].present);
+  auto canon = [](const CanonicalFin& f, int j) {
+    const glm::dvec2 X = f.baseDir, Y(-X.y, X.x);
+    return f.attach + f.outline[j].x * X + f.outline[j].y * Y;
+  };
+  // The upper silhouette at x (the section stations' highest ring samples, linear between them).
+  auto upperAt = [](const CanonicalModel& m, double x) {
+    std::vector<glm::dvec2> o;
+    blendBodyOutline(makeBodyBlendBasis({&m}), std::vector<double>{1.0}, true, o);
+    const int K = kCanonSections;
+    const double f = std::clamp(x * K - 0.5, 0.0, K - 1.0);
+    const int k = std::min(static_cast<int>(f), K - 2);
+    const double hk = o[2 * K + 1 - k].y, hk1 = o[2 * K - k].y;  // upper points run from section K-1 back to 0
+    return hk + (f - k) * (hk1 - hk);
+  };
+  // The dorsal's highest point above the back, on its own body and re-attached.
+  auto height = [&](const CanonicalModel& m) {
+    double h = 0.0;
+    for (int j = 0; j < kCanonFinPoints; ++j) {
+      const glm::dvec2 p = canon(m.fins[dorsal], j);
+      h = std::max(h, p.y - upperAt(m, p.x));
+    }
+    return h;
+  };
+  const CanonicalModel m = blend({&a, &tall}, {0.5, 0.5});
+  ASSERT_TRUE(m.fins[dorsal].present);
+  double own = 0.0, moved = 0.0;
+  for (int r = 0; r < kCanonFinRootPoints; ++r) {
+    const glm::dvec2 p = canon(m.fins[dorsal], r), q = canon(a.fins[dorsal], r);
+    moved = std::max(moved, std::abs(p.y - upperAt(m, p.x)));
+    own = std::max(own, std::abs(q.y - upperAt(a, q.x)));
+  }
+  // On the blended silhouette (it was `own` off its own body: the builder's 3 px band).
+  EXPECT_LT(moved, 1e-9);
+  EXPECT_GT(own, 1e-3);
+  EXPECT_NEAR(height(m) / height(a), 1.0, 0.02);
+  // It stays where it was along the axis (body coordinates: x on the back) while the back moved (by > 1 % there).
+  for (const int r : {0, kCanonFinRootPoints / 2, kCanonFinRootPoints - 1}) {
+    const glm::dvec2 p = canon(m.fins[dorsal], r), q = canon(a.fins[dorsal], r);
+    EXPECT_NEAR(p.x, q.x, 0.005) << r;
+    EXPECT_GT(std::abs(upperAt(m, q.x) - upperAt(a, q.x)), 0.01) << r;
+  }
+  EXPECT_NO_THROW(checkModel(fromCanonical(m)));
 }
 
 TEST(BlendTest, BadWeights) {

@@ -1,5 +1,5 @@
 // Model benchmarks (issue 3, section 8): rebuild after one section drag (target <= 2 ms), model from contours
-// (target <= 50 ms), fin meshes. Prints milliseconds; asserts nothing.
+// (target <= 50 ms), fin meshes; a blend with fins re-attached (issue 9). Prints milliseconds; asserts nothing.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "geom/blend.h"
 #include "geom/contour.h"
 #include "geom/model_builder.h"
 #include "geom/section_edit.h"
@@ -28,11 +29,11 @@ Project coralTrout() {
   return p;
 }
 
-// A body with fins: ellipse body, triangle dorsal, pelvic below, pectoral on the flank, caudal behind.
-Project syntheticFish() {
+// A body with fins: ellipse body (half-height B), triangle dorsal, pelvic below, pectoral on the flank, caudal behind.
+Project syntheticFish(double B = 60) {
   Project p;
   const int w = 600, h = 300;
-  const double cx = 300, cy = 150, A = 200, B = 60;
+  const double cx = 300, cy = 150, A = 200;
   auto body = [=](double x, double y) { return std::pow((x - cx) / A, 2) + std::pow((y - cy) / B, 2) <= 1.0; };
   auto edge = [=](double x) { return B * std::sqrt(std::max(0.0, 1 - std::pow((x - cx) / A, 2))); };
   auto set = [&](Part part, auto inside) {
@@ -122,6 +123,32 @@ void BM_FinMeshes(benchmark::State& state) {
   state.counters["fins"] = static_cast<double>(m.fins.size());
 }
 BENCHMARK(BM_FinMeshes)->Unit(benchmark::kMillisecond);
+
+// A blend of two fish with fins, as the editor's blend preview recomputes it per slider step: blend() (fins
+// re-attached on the blended body: Arg 1; a one-hot blend, nothing re-attached: Arg 0) and fromCanonical + meshes.
+void BM_BlendWithFins(benchmark::State& state) {
+  const CanonicalModel a = toCanonical(buildModel(syntheticFish(), ModelParams{}));
+  const CanonicalModel b = toCanonical(buildModel(syntheticFish(40), ModelParams{}));
+  const std::vector<double> w = state.range(0) ? std::vector<double>{0.5, 0.5} : std::vector<double>{1.0, 0.0};
+  for (auto _ : state) {
+    const CanonicalModel c = blend({&a, &b}, w);
+    benchmark::DoNotOptimize(c.fins.data());
+  }
+}
+BENCHMARK(BM_BlendWithFins)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+void BM_BlendPreviewModel(benchmark::State& state) {
+  const CanonicalModel a = toCanonical(buildModel(syntheticFish(), ModelParams{}));
+  const CanonicalModel b = toCanonical(buildModel(syntheticFish(40), ModelParams{}));
+  for (auto _ : state) {
+    const FishModel m = fromCanonical(blend({&a, &b}, {0.5, 0.5}));
+    MeshData body = bodyMesh(m);
+    std::vector<FinMesh> fins = finMeshes(m);
+    benchmark::DoNotOptimize(body.positions.data());
+    benchmark::DoNotOptimize(fins.data());
+  }
+}
+BENCHMARK(BM_BlendPreviewModel)->Unit(benchmark::kMillisecond);
 
 void BM_FitBodySpline(benchmark::State& state) {
   const Project p = coralTrout();

@@ -1,0 +1,182 @@
+#pragma once
+// How far a fin's root is from the body it should be attached to, measured on the meshes a viewer draws.
+//
+// Definition (world frame of fish_model.h, photo px):
+//  - root points of a fin: the vertices of its front-side fin mesh (finMeshes, vertices 0..P-1 = finPolygon's
+//    points, placed by the fin's settings and depth) on the outline arc between the two polygon points nearest to
+//    the base ends baseA and baseB: of the two arcs between them, the one nearer the body (the smaller mean gap,
+//    below). That arc runs along the body: on the back or belly outline for median fins, across the flank for a
+//    pectoral fin, along the tail end for the caudal; the other one is the fin's free edge.
+//  - gap of a root point: its Euclidean 3D distance to the body mesh's surface (bodyMesh: nearest point on any
+//    triangle). Unsigned, so a root that sinks into the body counts like one that floats. For a median fin (z = 0)
+//    this is the distance in the photo plane to the body's side-view silhouette; for a paired fin (z = depth) it
+//    combines the photo-plane and the depth mismatch (FinGap reports both parts too).
+//  - gap of a fin: the largest gap of its root points, divided by the body length L = axis length (photo px).
+// A paired fin's twin is its mirror image through z = 0, as the body is, so its gap is the same and is not measured.
+// Flank fins (a pectoral fin across the flank) get a second measure, in the photo plane and in depth (FinGap).
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <utility>
+#include <vector>
+
+#include <glm/geometric.hpp>
+
+#include "geom/fish_model.h"
+#include "geom/mesh.h"
+#include "geom/model_builder.h"
+
+namespace fish::test {
+
+// Closest point to p on triangle abc (Ericson, Real-Time Collision Detection, 5.1.5).
+inline glm::dvec3 closestOnTriangle(glm::dvec3 p, glm::dvec3 a, glm::dvec3 b, glm::dvec3 c) {
+  const glm::dvec3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = glm::dot(ab, ap), d2 = glm::dot(ac, ap);
+  if (d1 <= 0.0 && d2 <= 0.0) return a;
+  const glm::dvec3 bp = p - b;
+  const double d3 = glm::dot(ab, bp), d4 = glm::dot(ac, bp);
+  if (d3 >= 0.0 && d4 <= d3) return b;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) return a + (d1 / (d1 - d3)) * ab;
+  const glm::dvec3 cp = p - c;
+  const double d5 = glm::dot(ab, cp), d6 = glm::dot(ac, cp);
+  if (d6 >= 0.0 && d5 <= d6) return c;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) return a + (d2 / (d2 - d6)) * ac;
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0) return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
+  const double denom = 1.0 / (va + vb + vc);
+  return a + ab * (vb * denom) + ac * (vc * denom);
+}
+
+// Nearest point of the mesh's surface to p.
+inline glm::dvec3 closestOnMesh(const MeshData& mesh, glm::dvec3 p) {
+  double best = std::numeric_limits<double>::infinity();
+  glm::dvec3 q(0.0);
+  for (std::size_t t = 0; t + 2 < mesh.indices.size(); t += 3) {
+    const glm::dvec3 c = closestOnTriangle(p, glm::dvec3(mesh.positions[mesh.indices[t]]),
+                                           glm::dvec3(mesh.positions[mesh.indices[t + 1]]),
+                                           glm::dvec3(mesh.positions[mesh.indices[t + 2]]));
+    const double d = glm::length(c - p);
+    if (d < best) {
+      best = d;
+      q = c;
+    }
+  }
+  return q;
+}
+
+// Indices into finPolygon(fin) of the root arc (see the definition above), from the point nearest baseA; `placed`
+// are the fin mesh's front-side vertices (finMeshes), `body` the body mesh.
+inline std::vector<std::size_t> finRootArc(const FinModel& fin, const std::vector<glm::vec3>& placed,
+                                           const MeshData& body) {
+  const std::vector<glm::dvec2> poly = finPolygon(fin);
+  const std::size_t n = poly.size();
+  std::size_t ia = 0, ib = 0;
+  for (std::size_t i = 1; i < n; ++i) {
+    if (glm::length(poly[i] - fin.baseA) < glm::length(poly[ia] - fin.baseA)) ia = i;
+    if (glm::length(poly[i] - fin.baseB) < glm::length(poly[ib] - fin.baseB)) ib = i;
+  }
+  auto arc = [&](std::size_t from, std::size_t to) {
+    std::vector<std::size_t> out;
+    for (std::size_t i = from;; i = (i + 1) % n) {
+      out.push_back(i);
+      if (i == to) break;
+    }
+    return out;
+  };
+  auto meanGap = [&](const std::vector<std::size_t>& a) {
+    double sum = 0.0;
+    for (const std::size_t i : a) sum += glm::length(closestOnMesh(body, glm::dvec3(placed[i])) - glm::dvec3(placed[i]));
+    return sum / static_cast<double>(a.size());
+  };
+  std::vector<std::size_t> fwd = arc(ia, ib), back = arc(ib, ia);
+  if (meanGap(back) < meanGap(fwd)) {
+    std::reverse(back.begin(), back.end());
+    return back;
+  }
+  return fwd;
+}
+
+// Largest z of the mesh's surface above the photo-plane point (world x, y), i.e. where a ray from the side-view
+// camera first meets it; false when the side view of the mesh does not cover the point.
+inline bool surfaceDepthAt(const MeshData& mesh, glm::dvec2 xy, double& z) {
+  bool hit = false;
+  for (std::size_t t = 0; t + 2 < mesh.indices.size(); t += 3) {
+    const glm::dvec3 a(mesh.positions[mesh.indices[t]]), b(mesh.positions[mesh.indices[t + 1]]),
+        c(mesh.positions[mesh.indices[t + 2]]);
+    const double det = (b.x - a.x) * (c.y - a.y) - (c.x - a.x) * (b.y - a.y);
+    if (std::abs(det) < 1e-12) continue;
+    const double u = ((xy.x - a.x) * (c.y - a.y) - (c.x - a.x) * (xy.y - a.y)) / det;
+    const double v = ((b.x - a.x) * (xy.y - a.y) - (xy.x - a.x) * (b.y - a.y)) / det;
+    if (u < 0.0 || v < 0.0 || u + v > 1.0) continue;
+    const double zz = a.z + u * (b.z - a.z) + v * (c.z - a.z);
+    if (!hit || zz > z) z = zz;
+    hit = true;
+  }
+  return hit;
+}
+
+struct FinGap {
+  Part kind = Part::Dorsal;
+  double gap = 0.0;       // largest 3D root-point distance to the body mesh / L
+  double planeGap = 0.0;  // its photo-plane part (x, y of the root point minus those of its nearest surface point) / L
+  double depthGap = 0.0;  // its depth part (|z difference|) / L
+  int points = 0;         // root points measured
+  // Flank fins (the outline's centroid inside the body's side-view outline, attachFins' test): a flat fin at one
+  // depth cannot follow a curved flank, so they are also measured in the photo plane and in depth on their own.
+  bool flank = false;
+  bool onFlank = true;      // every root point lies within the body's side view (the mesh covers it)
+  double depthMiss = 0.0;   // largest |root z - the body surface's z at the root point's (x, y)| / L
+  double bestDepthMiss = 0.0;  // the least any one depth achieves: half the surface z range under the root / L
+};
+
+// The gap of every fin of `model` (one entry per FinModel, in order), against bodyMesh(model).
+inline std::vector<FinGap> finRootGaps(const FishModel& model) {
+  const MeshData body = bodyMesh(model);
+  const double L = model.axis.length();
+  std::vector<FinGap> out;
+  for (const FinMesh& fm : finMeshes(model)) {
+    if (fm.twin) continue;
+    const FinModel& fin = model.fins[static_cast<std::size_t>(fm.fin)];
+    FinGap g;
+    g.kind = fin.kind;
+    for (const std::size_t i : finRootArc(fin, fm.mesh.positions, body)) {
+      const glm::dvec3 p(fm.mesh.positions[i]);
+      const glm::dvec3 q = closestOnMesh(body, p);
+      const double d = glm::length(q - p) / L;
+      ++g.points;
+      if (d >= g.gap) {
+        g.gap = d;
+        g.planeGap = glm::length(glm::dvec2(q.x - p.x, q.y - p.y)) / L;
+        g.depthGap = std::abs(q.z - p.z) / L;
+      }
+    }
+    const std::vector<glm::dvec2> poly = finPolygon(fin);
+    glm::dvec2 centroid(0.0);
+    for (const glm::dvec2 q : poly) centroid += q;
+    centroid /= static_cast<double>(poly.size());
+    double z = 0.0;
+    g.flank = surfaceDepthAt(body, glm::dvec2(photoToWorld(model, centroid)), z);
+    if (g.flank) {
+      double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+      std::vector<std::pair<double, double>> rootZ;  // (root z, surface z)
+      for (const std::size_t i : finRootArc(fin, fm.mesh.positions, body)) {
+        const glm::dvec3 p(fm.mesh.positions[i]);
+        if (!surfaceDepthAt(body, glm::dvec2(p), z)) {
+          g.onFlank = false;
+          continue;
+        }
+        rootZ.push_back({p.z, z});
+        lo = std::min(lo, z);
+        hi = std::max(hi, z);
+      }
+      for (const auto& [rz, sz] : rootZ) g.depthMiss = std::max(g.depthMiss, std::abs(rz - sz) / L);
+      g.bestDepthMiss = rootZ.empty() ? 0.0 : 0.5 * (hi - lo) / L;
+    }
+    out.push_back(g);
+  }
+  return out;
+}
+
+}  // namespace fish::test
