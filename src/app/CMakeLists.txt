@@ -4,7 +4,8 @@ add_executable(fishmodel
   cli_segment.cpp
   cli_model.cpp
   cli_db.cpp
-  cli_fit.cpp)
+  cli_fit.cpp
+  cli_blend.cpp)
 target_link_libraries(fishmodel PRIVATE fish_editor fish_gl fish_seg fish_io fish_geom nlohmann_json::nlohmann_json
   fish_warnings)
 target_compile_definitions(fishmodel PRIVATE FISHMODEL_VERSION="${PROJECT_VERSION}"

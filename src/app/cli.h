@@ -30,4 +30,8 @@ extern const char* const k_dbUsage;
 int runFit(std::span<const std::string_view> args);
 extern const char* const k_fitUsage;
 
+// `fishmodel blend --db DIR --weights W.json -o OUT.glb [--morph]`: a blend of given weights, no target (cli_blend.cpp).
+int runBlend(std::span<const std::string_view> args);
+extern const char* const k_blendUsage;
+
 }  // namespace fish::cli

@@ -1,8 +1,11 @@
 #include "cli_common.h"
 
+#include <algorithm>
+#include <cmath>
 #include <set>
 
 #include "geom/error.h"
+#include "io/file_util.h"
 #include "seg/grabcut.h"
 #include "seg/image_io.h"
 
@@ -108,6 +111,46 @@ nlohmann::json segmentParts(Project& project, const SegmentationArgs& a) {
                      {"seconds", since(tp)}});
   }
   return parts;
+}
+
+nlohmann::json parseWeightsFile(const fs::path& file) {
+  const std::string text = io::readFileLimited(file, 1 << 20);
+  nlohmann::json j = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
+  if (j.is_discarded())
+    throw Error(ExitCode::DataErr, io::displayPath(file) + ": not valid JSON (expected {NAME: weight, ...})");
+  if (!j.is_object())
+    throw Error(ExitCode::DataErr, io::displayPath(file) + ": weights must be a JSON object {NAME: weight, ...}");
+  return j;
+}
+
+NamedWeights namedWeights(const nlohmann::json& file, const std::vector<std::string>& names, const fs::path& path) {
+  const std::string what = io::displayPath(path);
+  std::vector<double> w(names.size(), 0.0);
+  std::vector<bool> listed(names.size(), false);
+  double sum = 0.0;
+  for (auto it = file.begin(); it != file.end(); ++it) {
+    const auto k = std::find(names.begin(), names.end(), it.key());
+    if (k == names.end()) throw Error(ExitCode::DataErr, what + ": no model '" + it.key() + "' in the database");
+    // JSON has no NaN or Infinity, and nlohmann refuses a number too large for a double (parseWeightsFile): a
+    // finite check still guards what a future parser might let through.
+    const double v = it.value().is_number() ? it.value().get<double>() : std::nan("");
+    if (!std::isfinite(v) || v < 0.0)
+      throw Error(ExitCode::DataErr, what + ": the weight of '" + it.key() + "' must be a finite number >= 0, got " +
+                                         it.value().dump());
+    const std::size_t i = static_cast<std::size_t>(k - names.begin());
+    w[i] = v;
+    listed[i] = true;
+    sum += v;
+  }
+  if (!(sum > 0.0))
+    throw Error(ExitCode::DataErr, what + (file.empty() ? ": no weights" : ": the weights are all 0"));
+  NamedWeights out;
+  for (std::size_t i = 0; i < names.size(); ++i)
+    if (listed[i]) {
+      out.names.push_back(names[i]);
+      out.weights.push_back(w[i]);
+    }
+  return out;
 }
 
 }  // namespace fish::cli

@@ -53,4 +53,17 @@ Project loadSegmentationInput(const SegmentationArgs& a);
 // [{"name", "area_px", "contour_points", "seconds"}].
 nlohmann::json segmentParts(Project& project, const SegmentationArgs& a);
 
+// A weights file (`blend --weights`): a JSON object {NAME: weight, ...}, read whole (at most 1 MiB). NoInput when
+// it is missing or unreadable, DataErr when it is too large, not valid JSON or not an object; one line naming it.
+nlohmann::json parseWeightsFile(const std::filesystem::path& file);
+// Its entries against the database's model `names`: every key one of them, every value a finite number >= 0, not
+// all 0 (an empty object neither): DataErr naming the file and the entry otherwise. The listed names in the
+// order of `names`, with their weights.
+struct NamedWeights {
+  std::vector<std::string> names;
+  std::vector<double> weights;
+};
+NamedWeights namedWeights(const nlohmann::json& file, const std::vector<std::string>& names,
+                          const std::filesystem::path& path);
+
 }  // namespace fish::cli

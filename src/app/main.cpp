@@ -31,6 +31,7 @@ const char* const k_usage =
     "  render ...           render a .glb model to a PNG headless (fishmodel render --help)\n"
     "  db add|list|remove|rename ...  the model database (fishmodel db --help)\n"
     "  fit ...              fit blend weights of the database to a body mask (fishmodel fit --help)\n"
+    "  blend ...            blend database models with given weights, no target (fishmodel blend --help)\n"
     "\n"
     "  --help, -h           this text\n"
     "  --version            print the version\n"
@@ -88,6 +89,7 @@ int dispatch(const std::vector<std::string_view>& args) {
   if (cmd == "render") return fish::cli::runRender(rest);
   if (cmd == "db") return fish::cli::runDb(rest);
   if (cmd == "fit") return fish::cli::runFit(rest);
+  if (cmd == "blend") return fish::cli::runBlend(rest);
   if (cmd == "edit") {
     if (!rest.empty() && (rest[0] == "--help" || rest[0] == "-h")) {
       std::cout << "usage: fishmodel edit PHOTO|PROJECT.fishproj|MODEL.glb\n\nOpens the editor (needs a display). "

@@ -36,3 +36,8 @@ fish_add_cli_gtest(db_cli_tests db_cli_test.cpp cli)
 # The bad-input catalogue (issue 5): one ctest per case, each a fishmodel child process in its own folder (exit
 # code, message, no signal, the folder byte-identical afterwards).
 fish_add_cli_gtest(bad_input_tests bad_input_test.cpp cli)
+
+# `blend` (no target): the editor's blend, one-hot = the model's own silhouette, --morph through the Khronos
+# validator, bad inputs (exit code, one line, nothing written), run as child processes on synthetic models.
+fish_add_cli_gtest(blend_cli_tests blend_cli_test.cpp blend)
+target_compile_definitions(blend_cli_tests PRIVATE FISH_NODE_EXECUTABLE="${FISH_NODE_EXECUTABLE}")
