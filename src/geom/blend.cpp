@@ -752,21 +752,45 @@ Image finTextureThroughOutlines(const std::array<glm::dvec2, kCanonFinPoints>& o
   if (src.empty()) return {};
   glm::dvec2 lo, hi;
   boundsOf(outline, lo, hi);
-  Image tex(kCanonFinTex, kCanonFinTex, 4);
+  // The map from the fin's local frame to each contributor's is smooth: evaluate it on a (kGrid + 1)^2 grid of
+  // texel positions and interpolate bilinearly in between (16x fewer mean value coordinates than per texel).
+  constexpr int kGrid = 16;
+  constexpr double kStep = (kCanonFinTex - 1.0) / kGrid;  // texels per grid cell
+  auto texelPoint = [&](double i, double j) {
+    return glm::dvec2(lo.x + (i + 0.5) / kCanonFinTex * (hi.x - lo.x), hi.y - (j + 0.5) / kCanonFinTex * (hi.y - lo.y));
+  };
+  const std::size_t nodes = (kGrid + 1) * (kGrid + 1);
+  std::vector<glm::dvec2> mapped(nodes * src.size());
+  std::vector<char> valid(nodes, 0);
   std::array<double, kCanonFinPoints> lambda{};
+  for (int gj = 0; gj <= kGrid; ++gj)
+    for (int gi = 0; gi <= kGrid; ++gi) {
+      const std::size_t node = static_cast<std::size_t>(gj) * (kGrid + 1) + gi;
+      if (!meanValueCoordinates(outline, texelPoint(gi * kStep, gj * kStep), lambda)) continue;
+      valid[node] = 1;
+      for (std::size_t s = 0; s < src.size(); ++s) {
+        glm::dvec2 q(0.0);
+        for (int k = 0; k < kCanonFinPoints; ++k) q += lambda[k] * src[s].fin->outline[k];
+        mapped[node * src.size() + s] = q;
+      }
+    }
+  Image tex(kCanonFinTex, kCanonFinTex, 4);
   for (int j = 0; j < kCanonFinTex; ++j)
     for (int i = 0; i < kCanonFinTex; ++i) {
-      const glm::dvec2 l(lo.x + (i + 0.5) / kCanonFinTex * (hi.x - lo.x),
-                         hi.y - (j + 0.5) / kCanonFinTex * (hi.y - lo.y));
+      const double fi = i / kStep, fj = j / kStep;
+      const int ci = std::min(static_cast<int>(fi), kGrid - 1), cj = std::min(static_cast<int>(fj), kGrid - 1);
+      const double ti = fi - ci, tj = fj - cj;
+      const std::size_t n00 = static_cast<std::size_t>(cj) * (kGrid + 1) + ci, n10 = n00 + 1,
+                        n01 = n00 + kGrid + 1, n11 = n01 + 1;
       double acc[4] = {0.0, 0.0, 0.0, 0.0};
-      if (meanValueCoordinates(outline, l, lambda))
-        for (const Source& s : src) {
-          glm::dvec2 q(0.0);
-          for (int k = 0; k < kCanonFinPoints; ++k) q += lambda[k] * s.fin->outline[k];
+      if (valid[n00] && valid[n10] && valid[n01] && valid[n11])
+        for (std::size_t s = 0; s < src.size(); ++s) {
+          auto at = [&](std::size_t node) { return mapped[node * src.size() + s]; };
+          const glm::dvec2 q = (1.0 - tj) * ((1.0 - ti) * at(n00) + ti * at(n10)) + tj * ((1.0 - ti) * at(n01) + ti * at(n11));
           double v[4];
-          sampleRGBA(s.fin->texture, (q.x - s.lo.x) / s.ext.x * kCanonFinTex - 0.5,
-                     (s.lo.y + s.ext.y - q.y) / s.ext.y * kCanonFinTex - 0.5, v);
-          for (int c = 0; c < 4; ++c) acc[c] += s.w / total * v[c];
+          sampleRGBA(src[s].fin->texture, (q.x - src[s].lo.x) / src[s].ext.x * kCanonFinTex - 0.5,
+                     (src[s].lo.y + src[s].ext.y - q.y) / src[s].ext.y * kCanonFinTex - 0.5, v);
+          for (int c = 0; c < 4; ++c) acc[c] += src[s].w / total * v[c];
         }
       putRGBA(tex, i, j, acc);
     }

@@ -42,6 +42,17 @@ Project syntheticFish(double B = 60) {
       for (int x = 0; x < w; ++x) m.set(x, y, inside(x, y));
     p.part(part).mask = m;
     p.part(part).contour = traceOuterContour(m);
+    // A textured cut-out (alpha = mask), so the blend benchmarks pay for fin textures too.
+    Image tex(w, h, 4);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        std::uint8_t* t = tex.at(x, y);
+        t[0] = static_cast<std::uint8_t>(x);
+        t[1] = static_cast<std::uint8_t>(y);
+        t[2] = 128;
+        t[3] = m.at(x, y) ? 255 : 0;
+      }
+    p.part(part).texture = std::move(tex);
   };
   auto pect = [](double x, double y) { return std::pow((x - 400) / 30, 2) + std::pow((y - 165) / 9, 2) <= 1; };
   set(Part::Body, [&](double x, double y) { return body(x, y) && !pect(x, y); });
