@@ -43,3 +43,8 @@ fish_add_cli_gtest(concurrency_tests concurrency_test.cpp cli)
 # Failures part way (file-size limits, a full tmpfs, a late part), two segments racing on one folder, links as -o,
 # the no-argument pipeline (issue 8).
 fish_add_cli_gtest(partial_failure_tests partial_failure_test.cpp cli)
+
+# `blend` (no target): the editor's blend, one-hot = the model's own silhouette, --morph through the Khronos
+# validator, bad inputs (exit code, one line, nothing written), run as child processes on synthetic models.
+fish_add_cli_gtest(blend_cli_tests blend_cli_test.cpp blend)
+target_compile_definitions(blend_cli_tests PRIVATE FISH_NODE_EXECUTABLE="${FISH_NODE_EXECUTABLE}")
