@@ -10,7 +10,7 @@
 //  - the texture is fetched unconditionally (a fetch under a non-uniform-looking branch costs more in gallivm).
 // Keep in step with shadeFlat() in tests/gl/model_renderer_test.cpp, its CPU oracle.
 
-layout(binding = 0) uniform sampler2D u_texture;  // RGBA8, straight alpha, colours padded into transparent texels
+layout(binding = 0) uniform sampler2D u_texture;  // RGBA8, straight alpha, colours filled under transparent texels
 
 uniform bool u_textured;     // false: u_albedo (the texture's alpha still cuts fins)
 uniform vec3 u_albedo;       // 0..1

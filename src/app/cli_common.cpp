@@ -1,5 +1,7 @@
 #include "cli_common.h"
 
+#include <charconv>
+#include <cmath>
 #include <set>
 
 #include "geom/error.h"
@@ -20,6 +22,13 @@ std::optional<int> parseInt(std::string_view s) {
     v = v * 10 + (c - '0');
   }
   return v;
+}
+
+std::optional<double> parseDouble(std::string_view s) {
+  double d = 0.0;
+  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), d);
+  if (s.empty() || ec != std::errc() || end != s.data() + s.size() || !std::isfinite(d)) return std::nullopt;
+  return d;
 }
 
 glm::ivec2 parseSizeOption(std::string_view option, std::string_view v, int maxSide) {

@@ -21,6 +21,8 @@ namespace fish::cli {
 [[noreturn]] void usage(const std::string& msg);
 // Non-negative decimal integer of at most 9 digits; nullopt otherwise (signs, spaces, empty).
 std::optional<int> parseInt(std::string_view s);
+// A finite decimal number (std::from_chars, the whole string); nullopt otherwise.
+std::optional<double> parseDouble(std::string_view s);
 
 // The value of a --size option: "WxH" with 1 <= W, H <= maxSide and W * H within the photo limit
 // (seg::kMaxPhotoPixels); anything else is a usage error naming the option.

@@ -22,6 +22,7 @@
 #include "gl/render_target.h"
 #include "io/atomic_file.h"
 #include "io/model_file.h"
+#include "seg/eye_detect.h"
 #include "seg/image_io.h"
 
 namespace fish::cli {
@@ -31,11 +32,12 @@ namespace fs = std::filesystem;
 const char* const k_buildUsage =
     "usage: fishmodel build PHOTO --part NAME=SCRIBBLE.png [--part NAME=SCRIBBLE.png ...] -o MODEL.glb\n"
     "                       [--sections K] [--section-points M] [--spline-points N] [--fin-spline-points [KIND=]N]\n"
-    "                       [--section-samples S] [--iterations N]\n"
+    "                       [--section-samples S] [--iterations N] [--depth-profile paper|natural]\n"
+    "                       [--fin-thickness PERCENT] [--no-eyes]\n"
     "\n"
     "Segments the parts as `fishmodel segment` does (same --part rules), then builds the 3D model: least-squares\n"
     "closed B-splines through the part outlines, K elliptical cross-sections along the body axis, a lofted body\n"
-    "and flat textured fins; saves it as glTF 2.0 binary with every editable parameter (reopen with\n"
+    "and fins as thin textured solids (roots on the body surface), eyes found on the photo; saves it as glTF 2.0 binary with every editable parameter (reopen with\n"
     "`fishmodel edit MODEL.glb`).\n"
     "\n"
     "  -o MODEL.glb            written atomically; an existing file is untouched on any failure\n"
@@ -47,10 +49,18 @@ const char* const k_buildUsage =
     "                          pectoral; repeatable); other kinds keep the value above\n"
     "  --section-samples S     samples per cross-section in the loft, 8..256 (default 32)\n"
     "  --iterations N          GrabCut iterations per part, 1..100 (default 5)\n"
+    "  --depth-profile P       section depth along the body: paper (default: b = a / 2 everywhere, the paper's\n"
+    "                          sections) or natural (thinner towards the tail, as real fish are)\n"
+    "  --fin-thickness PERCENT thickness of every fin at its root, percent of the body length, 0.1..10 (default\n"
+    "                          1.5); it tapers to 0 at the free rim\n"
+    "  --no-eyes               no eyes (by default a dark disc in the head region of the photo becomes an eye on\n"
+    "                          both sides)\n"
     "\n"
     "Prints {\"vertices\",\"triangles\",\"parts\":[names],\"spline_fit\":{\"mean\",\"max\",\n"
-    "\"fins\":{NAME:{\"mean\",\"max\"}}},\"body\":{\"vertices\",\"triangles\"},\"seconds\"} on stdout: counts over\n"
-    "the body and all fin meshes (twins included), spline fit errors in photo pixels (the body's at the top level).\n";
+    "\"fins\":{NAME:{\"mean\",\"max\"}}},\"body\":{\"vertices\",\"triangles\"},\"eye\":{\"center\",\"radius\"}|null,\n"
+    "\"fin_root_gap\":{\"px\",\"percent\"},\"seconds\"} on stdout: counts over the body, all fin meshes (twins\n"
+    "included) and the eyes, spline fit errors in photo pixels (the body's at the top level), the eye in photo\n"
+    "pixels, the largest distance from a fin's root curve to the body mesh (px and percent of the body length).\n";
 
 const char* const k_renderUsage =
     "usage: fishmodel render MODEL.glb -o OUT.png [--silhouette] [--body-only] [--size WxH]\n"
@@ -69,7 +79,10 @@ const char* const k_renderUsage =
     "                    photo frame stretched to it (non-uniformly if need be), other views: the model fitted in it\n"
     "\n"
     "Prints {\"width\",\"height\",\"view\",\"silhouette\",\"body_only\",\"covered_px\",\"seconds\"} on stdout\n"
-    "(covered_px: pixels inside the silhouette, or not background, of the written image).\n";
+    "(covered_px: pixels inside the silhouette, or not background, of the written image); the front, top and\n"
+    "three-quarter views add \"camera\": {\"eye\",\"target\",\"up\",\"fov_y_degrees\",\"perspective\"} in the\n"
+    "model's world frame (photo pixels, y up, the meshes' POSITION frame in the .glb; orthographic views: the\n"
+    "visible height is 2 |eye - target| tan(fov_y / 2)).\n";
 
 namespace {
 
@@ -105,6 +118,7 @@ struct BuildArgs {
   SegmentationArgs input;
   fs::path out;
   ModelParams params;
+  std::optional<double> finThickness;  // percent of the body length, for every fin
 };
 
 BuildArgs parseBuild(std::span<const std::string_view> args) {
@@ -137,6 +151,19 @@ BuildArgs parseBuild(std::span<const std::string_view> args) {
       }
     } else if (arg == "--section-samples") {
       a.params.sectionSamples = intOption(arg, value());
+    } else if (arg == "--depth-profile") {
+      const std::string_view v = value();
+      const std::optional<DepthProfile> p = parseDepthProfile(v);
+      if (!p) usage("--depth-profile must be paper or natural, got '" + std::string(v) + "'");
+      a.params.depthProfile = *p;
+    } else if (arg == "--no-eyes") {
+      a.params.eyes = false;
+    } else if (arg == "--fin-thickness") {
+      const std::string_view v = value();
+      const std::optional<double> t = parseDouble(v);
+      if (!t || !(*t >= kMinFinThicknessPercent && *t <= kMaxFinThicknessPercent))
+        usage("--fin-thickness must be a number 0.1..10 (percent of the body length), got '" + std::string(v) + "'");
+      a.finThickness = *t;
     } else if (!parseSegmentationArg(args, i, a.input)) {
       usage("unknown option '" + std::string(arg) + "'");
     }
@@ -207,7 +234,10 @@ int runBuild(std::span<const std::string_view> args) {
 
   Project project = loadSegmentationInput(a.input);
   segmentParts(project, a.input);
-  const FishModel model = buildModel(project, a.params);
+  FishModel model = buildModel(project, a.params);
+  if (a.finThickness)
+    for (FinModel& f : model.fins) f.settings.thicknessPercent = *a.finThickness;
+  if (model.params.eyes) model.eye = seg::detectEye(model);
   const MeshData body = bodyMesh(model);
   const std::vector<FinMesh> fins = finMeshes(model);
   io::saveModel(model, body, fins, a.out);
@@ -217,6 +247,14 @@ int runBuild(std::span<const std::string_view> args) {
     vertices += f.mesh.positions.size();
     triangles += f.mesh.triangleCount();
   }
+  for (const MeshData& e : eyeMeshes(model)) {
+    vertices += e.positions.size();
+    triangles += e.triangleCount();
+  }
+  const double gap = maxFinRootGap(body, fins);
+  const nlohmann::json eye = model.eye ? nlohmann::json{{"center", {model.eye->center.x, model.eye->center.y}},
+                                                        {"radius", model.eye->radius}}
+                                       : nlohmann::json(nullptr);
   nlohmann::json names = nlohmann::json::array();
   for (const PartArg& p : a.input.parts) names.push_back(std::string(partName(p.part)));
   nlohmann::json finFits = nlohmann::json::object();
@@ -228,6 +266,8 @@ int runBuild(std::span<const std::string_view> args) {
       {"parts", names},
       {"spline_fit", {{"mean", model.fitMeanError}, {"max", model.fitMaxError}, {"fins", finFits}}},
       {"body", {{"vertices", body.positions.size()}, {"triangles", body.triangleCount()}}},
+      {"eye", eye},
+      {"fin_root_gap", {{"px", gap}, {"percent", 100.0 * gap / model.axis.length()}}},
       {"seconds", since(t0)}};
   std::cout << out.dump() << std::endl;
   return 0;
@@ -254,6 +294,7 @@ int runRender(std::span<const std::string_view> args) {
   const glm::ivec2 size = a.size.value_or(photo);
   std::vector<std::uint8_t> png;
   std::size_t covered = 0;
+  nlohmann::json camera;  // orbit views: the camera, so another renderer can take the same picture
   {
     gl::ModelRenderer renderer;
     renderer.setModel(model);
@@ -263,6 +304,13 @@ int runRender(std::span<const std::string_view> args) {
                                     : a.viewName == "top" ? gl::ViewPreset::Top
                                                           : gl::ViewPreset::ThreeQuarter;
       view = renderer.presetView(preset, size, preset == gl::ViewPreset::ThreeQuarter);
+      const gl::OrbitCamera& c = view.orbit;
+      const glm::vec3 eye = c.target + c.distance * gl::orbitBack(c), up = gl::orbitUp(c);
+      camera = {{"eye", {eye.x, eye.y, eye.z}},
+                {"target", {c.target.x, c.target.y, c.target.z}},
+                {"up", {up.x, up.y, up.z}},
+                {"fov_y_degrees", c.fovYDegrees},
+                {"perspective", c.perspective}};
     }
     gl::RenderStyle style;
     style.silhouette = a.silhouette;
@@ -284,9 +332,10 @@ int runRender(std::span<const std::string_view> args) {
     }
   }
   io::writeFileAtomic(a.out, png);
-  const nlohmann::json out = {{"width", size.x},         {"height", size.y},         {"view", a.viewName},
+  nlohmann::json out = {{"width", size.x},         {"height", size.y},         {"view", a.viewName},
                               {"silhouette", a.silhouette}, {"body_only", a.bodyOnly}, {"covered_px", covered},
                               {"seconds", since(t0)}};
+  if (!camera.is_null()) out["camera"] = camera;
   std::cout << out.dump() << std::endl;
   return 0;
 }

@@ -10,6 +10,7 @@
 #include "io/atomic_file.h"
 #include "io/model_file.h"
 #include "io/project_file.h"
+#include "seg/eye_detect.h"
 #include "seg/image_io.h"
 
 namespace fish::editor {
@@ -169,6 +170,7 @@ void Document::saveProjectFile(const std::filesystem::path& path) {
 
 void Document::buildModel() {
   FishModel m = fish::buildModel(project(), modelParams());  // throws; nothing changed yet
+  if (m.params.eyes) m.eye = seg::detectEye(m);
   execute(std::make_unique<ReplaceModelCommand>(std::move(m), modelParams(), "Build 3D model"));
 }
 
@@ -182,16 +184,21 @@ bool Document::setModelParams(const ModelParams& params, std::string label) {
         params.finKindSplinePoints != old.finKindSplinePoints) {
       // The outlines are refitted from the contours, which only the project has.
       const std::vector<FinModel> oldFins = m->fins;
+      const std::optional<EyeModel> oldEye = m->eye;
       m = fish::buildModel(project(), params);
+      m->eye = oldEye;
       for (FinModel& f : m->fins)
         for (const FinModel& o : oldFins)
           if (o.kind == f.kind) f.settings = o.settings;
     } else {
       ModelParams sectionsPart = params, oldSectionsPart = old;
       sectionsPart.depthScale = oldSectionsPart.depthScale = 1.0;
+      sectionsPart.eyes = oldSectionsPart.eyes = true;  // showing the eyes or not changes no section
       m->params = params;
       if (sectionsPart != oldSectionsPart) rebuildSections(*m);  // the depth scale alone is applied when lofting
     }
+    // Eyes switched on for a model that has none yet (built without them, or opened): look for one now.
+    if (params.eyes && !old.eyes && !m->eye) m->eye = seg::detectEye(*m);
   }
   execute(std::make_unique<ReplaceModelCommand>(std::move(m), params, std::move(label)));
   return true;
@@ -248,8 +255,7 @@ bool Document::commitSectionEdit(const FishModel& edited, std::string label) {
 bool Document::setFinSettings(int fin, const FinSettings& settings, std::string label) {
   if (!hasModel() || fin < 0 || fin >= static_cast<int>(model()->fins.size()))
     throw Error(ExitCode::Usage, "fin settings: no such fin");
-  for (double v : {settings.along, settings.up, settings.openingDegrees, settings.tiltDegrees})
-    if (!std::isfinite(v)) throw Error(ExitCode::Usage, "fin settings: values must be finite");
+  checkFinSettings(settings);  // Usage: not finite, or a thickness out of range
   if (model()->fins[fin].settings == settings) return false;
   execute(std::make_unique<SetFinSettingsCommand>(fin, settings, std::move(label)));
   return true;

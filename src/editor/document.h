@@ -131,12 +131,15 @@ class Document {
   void saveProjectFile(const std::filesystem::path& path);
 
   // --- model edits (one command each; on failure they throw fish::Error and leave the document unchanged)
-  // "Build 3D model": fish::buildModel of the segmented project with modelParams() (fin settings start at zero).
+  // "Build 3D model": fish::buildModel of the segmented project with modelParams() (fin settings start at zero), and
+  // the eye seg::detectEye finds when modelParams().eyes.
   void buildModel();
   // New model parameters (fish::checkParams ranges; Usage otherwise). With a model it is rebuilt: spline point
   // counts refit the outlines from the project's contours (DataErr without a segmented project, e.g. a model opened
   // from a file), K, M, S, depth ratio, head and tilt overrides re-derive the sections (fish::rebuildSections, which
-  // discards section edits), the depth scale alone keeps everything. Returns false when unchanged.
+  // discards section edits), the depth scale alone keeps everything; the depth profile re-derives the sections too;
+  // the eye is kept, and switching eyes on for a model without one looks for it (seg::detectEye). Returns false when
+  // unchanged.
   bool setModelParams(const ModelParams& params, std::string label = "Model parameters");
   // One control-point move as one command (fish::moveSectionControlPoint: symmetric partner, falloff); throws
   // Usage without a model or for a bad index.
@@ -145,7 +148,8 @@ class Document {
   // editor's drag preview) as one command holding only the sections that differ. Returns false when none does.
   // Throws Software when `edited` has other section, control-point or fin counts than model().
   bool commitSectionEdit(const FishModel& edited, std::string label = "Drag section point");
-  // Placement of fin `fin` (index into model()->fins). Returns false when unchanged.
+  // Placement and thickness of fin `fin` (index into model()->fins; fish::checkFinSettings, Usage otherwise). Returns
+  // false when unchanged.
   bool setFinSettings(int fin, const FinSettings& settings, std::string label = "Fin placement");
   // Replaces the whole state with the model in `path` (io::loadModel). There is no project behind it, so the
   // canvas photo is the model's body and fin textures composited over grey (photo size, RGB); the document is then

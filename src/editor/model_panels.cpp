@@ -240,6 +240,30 @@ void ModelPanel::drawParams(EditorApp& app) {
     p.depthScale = v;
     app.setModelParams(p, "Depth scale");
   }
+  // The paper's constant b = depthRatio * a, or thinner towards the tail.
+  int profile = cur.depthProfile == DepthProfile::Natural ? 1 : 0;
+  ImGui::SetNextItemWidth(-110.0f);
+  if (ImGui::Combo("Depth profile", &profile, "paper\0natural\0")) {
+    p = cur;
+    p.depthProfile = profile == 1 ? DepthProfile::Natural : DepthProfile::Paper;
+    app.setModelParams(p, "Depth profile");
+  }
+  recordItem("Depth profile");
+  bool eyes = cur.eyes;
+  if (ImGui::Checkbox("Eyes", &eyes)) {
+    p = cur;
+    p.eyes = eyes;
+    app.setModelParams(p, eyes ? "Show eyes" : "Hide eyes");
+  }
+  recordItem("Eyes");
+  if (cur.eyes && doc.model()) {
+    ImGui::SameLine();
+    if (doc.model()->eye)
+      ImGui::TextDisabled("(%.0f, %.0f), r %.1f px", doc.model()->eye->center.x, doc.model()->eye->center.y,
+                          doc.model()->eye->radius);
+    else
+      ImGui::TextDisabled("(none found on the photo)");
+  }
   int head = !cur.headRight ? 0 : (*cur.headRight ? 1 : 2);
   ImGui::SetNextItemWidth(-110.0f);
   if (ImGui::Combo("Head", &head, "auto\0right\0left\0")) {
@@ -324,13 +348,16 @@ void ModelPanel::drawFins(EditorApp& app) {
       commit |= heldSlider("Up", cur.up, -reach * 0.5, reach * 0.5, "%.1f px", next.up);
       commit |= heldSlider("Opening", cur.openingDegrees, -90.0, 90.0, "%.1f deg", next.openingDegrees);
       commit |= heldSlider("Tilt", cur.tiltDegrees, -90.0, 90.0, "%.1f deg", next.tiltDegrees);
+      commit |= heldSlider("Thickness", cur.thicknessPercent, kMinFinThicknessPercent, kMaxFinThicknessPercent,
+                           "%.2f %% of length", next.thicknessPercent);
       // Live preview while one of this fin's sliders is held: the fin meshes follow the slider every frame.
-      const ImGuiID ids[4] = {ImGui::GetID("Along"), ImGui::GetID("Up"), ImGui::GetID("Opening"),
-                              ImGui::GetID("Tilt")};
-      const int held = static_cast<int>(std::find(ids, ids + 4, m_heldId) - ids);
-      if (held < 4 && mv.begin(doc, ModelView::Owner::FinSlider)) {
+      const ImGuiID ids[5] = {ImGui::GetID("Along"), ImGui::GetID("Up"), ImGui::GetID("Opening"),
+                              ImGui::GetID("Tilt"), ImGui::GetID("Thickness")};
+      const int held = static_cast<int>(std::find(ids, ids + 5, m_heldId) - ids);
+      if (held < 5 && mv.begin(doc, ModelView::Owner::FinSlider)) {
         FinSettings live = cur;
-        (held == 0 ? live.along : held == 1 ? live.up : held == 2 ? live.openingDegrees : live.tiltDegrees) = m_held;
+        double* fields[5] = {&live.along, &live.up, &live.openingDegrees, &live.tiltDegrees, &live.thicknessPercent};
+        *fields[held] = m_held;
         if (mv.preview->fins[i].settings != live) {
           mv.preview->fins[i].settings = live;
           mv.finsDirty = true;

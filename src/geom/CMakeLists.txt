@@ -9,13 +9,17 @@ add_library(fish_geom STATIC
   mesh.cpp
   fish_model.cpp
   model_builder.cpp
+  om_mesh.cpp
+  body_surface.cpp
   loft.cpp
   fin_mesh.cpp
+  eye_mesh.cpp
+  texture_fill.cpp
   section_edit.cpp
   blend.cpp
   optimize.cpp)
 target_include_directories(fish_geom PUBLIC ${PROJECT_SOURCE_DIR}/src)
-# OpenMesh stays inside loft.cpp (no public header includes it). Its headers are included as SYSTEM so its known
+# OpenMesh stays inside geom's .cpp files and the private om_mesh.h (no public header includes it). Its headers are included as SYSTEM so its known
 # -Wmaybe-uninitialized warnings (third-party) do not drown ours.
 get_target_property(FISH_OPENMESH_INCLUDES OpenMeshCore INTERFACE_INCLUDE_DIRECTORIES)
 target_include_directories(fish_geom SYSTEM PRIVATE ${FISH_OPENMESH_INCLUDES})

@@ -1,5 +1,6 @@
 #include "fish_model.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -21,6 +22,12 @@ glm::dvec2 BodyAxis::normalUp() const {
   const glm::dvec2 n(d.y, -d.x);  // rotated a quarter turn; pick the one pointing up in the photo
   if (n.y < 0.0 || (n.y == 0.0 && n.x > 0.0)) return n;
   return -n;
+}
+
+double naturalDepthFactor(double s) {
+  const double t = std::clamp(s / 0.6, 0.0, 1.0);
+  const double smooth = t * t * (3.0 - 2.0 * t);
+  return 0.45 + 0.55 * smooth;
 }
 
 double BodyAxis::length() const { return glm::length(snout - tail); }

@@ -30,6 +30,14 @@
 
 namespace fish {
 
+// How the sections' depth (minor radius b) follows the body: the paper's constant b = depthRatio * a, or a natural
+// profile that is thinner towards the tail as real fish are (b = depthRatio * naturalDepthFactor(s) * a).
+enum class DepthProfile : std::uint8_t { Paper = 0, Natural };
+
+// Factor of the natural depth profile at axis position s (0 = tail end, 1 = snout): 0.45 at the tail end rising
+// smoothly to 1 over the front 40 % (the head and the thickest part of the body keep the paper's ratio).
+double naturalDepthFactor(double s);
+
 struct ModelParams {
   int sections = 40;        // K: cross-sections along the body axis, 2..400
   int sectionPoints = 8;    // M: control points per cross-section spline, 4..64 (within 0.5 % of the ellipse for
@@ -43,6 +51,8 @@ struct ModelParams {
   double depthScale = 1.0;    // global body-width scale applied on top of the sections, 0.05..4
   std::optional<bool> headRight;      // user override of the detected head direction
   std::optional<double> tiltDegrees;  // user override of the detected axis tilt (degrees, see BodyAxis), -45..45
+  DepthProfile depthProfile = DepthProfile::Paper;
+  bool eyes = true;  // draw and export FishModel::eye (when one was found); false hides it without forgetting it
   bool operator==(const ModelParams&) const = default;
   // The N asked for fins of `kind`: its own setting, else finSplinePoints.
   int finSplinePointsFor(Part kind) const {
@@ -82,7 +92,11 @@ struct BodySection {
   bool operator==(const BodySection&) const = default;
 };
 
-// User placement of a fin (sliders); zero = as traced in the photo.
+// Default fin thickness at the root, percent of the body axis length.
+inline constexpr double kDefaultFinThicknessPercent = 1.5;
+inline constexpr double kMinFinThicknessPercent = 0.1, kMaxFinThicknessPercent = 10.0;
+
+// User placement of a fin (sliders); zero (and the default thickness) = as traced in the photo.
 struct FinSettings {
   double along = 0.0;       // shift along the body axis, photo px (positive towards the snout)
   double up = 0.0;          // shift along the axis normal, photo px (positive up)
@@ -90,6 +104,9 @@ struct FinSettings {
                                 // free edge towards +z (towards the camera) for the near-side fin
   double tiltDegrees = 0.0;     // rotation in its plane about the base line's midpoint, counter-clockwise as seen
                                 // in the side view (world x right, y up)
+  // Thickness of the fin solid at its root, percent of the body axis length (kMin..kMaxFinThicknessPercent); it
+  // tapers to 0 at the free rim (see finMeshes).
+  double thicknessPercent = kDefaultFinThicknessPercent;
   bool operator==(const FinSettings&) const = default;
 };
 
@@ -109,6 +126,14 @@ struct FinModel {
   bool operator==(const FinModel&) const = default;
 };
 
+// An eye found on the photo (a dark disc in the head region, seg::detectEye): both flanks get a slightly convex
+// eye there, textured from the body texture (see eyeMeshes).
+struct EyeModel {
+  glm::dvec2 center{0.0};  // photo px
+  double radius = 0.0;     // photo px, > 0
+  bool operator==(const EyeModel&) const = default;
+};
+
 struct FishModel {
   int photoWidth = 0, photoHeight = 0;  // the photo frame the model was built in
   ModelParams params;
@@ -118,6 +143,7 @@ struct FishModel {
   std::vector<BodySection> sections;  // params.sections of them, s increasing
   std::vector<FinModel> fins;
   Image bodyTexture;             // RGBA cut-out, photo size
+  std::optional<EyeModel> eye;   // none: no eye found (or none asked for); shown when params.eyes
   bool operator==(const FishModel&) const = default;
 };
 

@@ -1,5 +1,6 @@
 // Body loft: section curves -> closed triangle mesh, through OpenMesh (topology and normals).
 //
+// The rings come from loftRings (body_surface.h): the sections plus kBodyCapRings cap rings at each end.
 // Per-drag cost: the topology only depends on K and S (and on the winding, which follows the axis' handedness),
 // so BodyLoft keeps the OpenMesh TriMesh between calls and, on a drag, only moves the vertices, refreshes face
 // and vertex normals and copies them out. bodyMesh() builds a fresh BodyLoft (full topology) each call.
@@ -7,24 +8,16 @@
 
 #include <glm/geometric.hpp>
 
+#include "body_surface.h"
 #include "model_builder.h"
 
-// OpenMesh comes in as a system header (see src/geom/CMakeLists.txt); its -Wmaybe-uninitialized is third-party.
-#include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
+#include "om_mesh.h"
 
 namespace fish {
 
 namespace {
 
-struct LoftTraits : OpenMesh::DefaultTraits {
-  using Point = OpenMesh::Vec3d;
-  using Normal = OpenMesh::Vec3d;
-  VertexAttributes(OpenMesh::Attributes::Normal);
-  FaceAttributes(OpenMesh::Attributes::Normal);
-  HalfedgeAttributes(OpenMesh::Attributes::None);
-  EdgeAttributes(OpenMesh::Attributes::None);
-};
-using LoftMesh = OpenMesh::TriMesh_ArrayKernelT<LoftTraits>;
+using LoftMesh = OmMesh;
 
 // Canonical triangle list for K rings of S vertices between two apexes (see bodyMesh in model_builder.h for the
 // vertex layout). Consistently oriented; which way (in or out) depends on the frame's handedness.
@@ -51,38 +44,24 @@ struct BodyLoft::Impl {
   bool built = false;
   MeshData data;
   std::vector<glm::dvec3> world;  // vertex positions, layout as in the mesh
-  std::vector<glm::dvec2> photo;  // their photo positions (for UVs)
-  std::vector<glm::dvec2> ringUV;
+  std::vector<glm::dvec2> photo;  // the photo points their UVs sample (loftRings' texPhoto)
   std::vector<std::uint32_t> tris;
 
   void positions(const FishModel& m) {
-    const int k = static_cast<int>(m.sections.size());
+    const BodyRings br = loftRings(m);
     const int s = m.params.sectionSamples;
-    world.resize(static_cast<std::size_t>(k) * s + 2);
+    world.resize(br.rings.size() * static_cast<std::size_t>(s) + 2);
     photo.resize(world.size());
-    const glm::dvec2 n = m.axis.normalUp();
-    const double depthScale = m.params.depthScale;
-    for (int i = 0; i < k; ++i) {
-      const BodySection& sec = m.sections[i];
-      sec.shape.sampleInto(s, ringUV);
+    for (std::size_t r = 0; r < br.rings.size(); ++r)
       for (int j = 0; j < s; ++j) {
-        const std::size_t v = 1 + static_cast<std::size_t>(i) * s + j;
-        photo[v] = sec.center + ringUV[j].x * n;
-        world[v] = photoToWorld(m, photo[v], ringUV[j].y * depthScale);
+        const std::size_t v = 1 + r * static_cast<std::size_t>(s) + static_cast<std::size_t>(j);
+        world[v] = br.rings[r].world[static_cast<std::size_t>(j)];
+        photo[v] = br.rings[r].texPhoto[static_cast<std::size_t>(j)];
       }
-    }
-    // Apexes: the outline's extreme points along the axis (on the outline, so the silhouette keeps its tips).
-    const glm::dvec2 d = m.axis.direction();
-    const std::vector<glm::dvec2> outline = m.bodyOutline.sample(16 * m.bodyOutline.size());
-    glm::dvec2 lo = outline.front(), hi = outline.front();
-    for (const glm::dvec2 p : outline) {
-      if (glm::dot(p, d) < glm::dot(lo, d)) lo = p;
-      if (glm::dot(p, d) > glm::dot(hi, d)) hi = p;
-    }
-    photo.front() = lo;
-    photo.back() = hi;
-    world.front() = photoToWorld(m, lo, 0.0);
-    world.back() = photoToWorld(m, hi, 0.0);
+    photo.front() = br.tail;
+    photo.back() = br.snout;
+    world.front() = photoToWorld(m, br.tail, 0.0);
+    world.back() = photoToWorld(m, br.snout, 0.0);
   }
 
   double canonicalVolume() const {
@@ -118,9 +97,9 @@ const MeshData& BodyLoft::mesh() const { return m_impl->data; }
 
 const MeshData& BodyLoft::build(const FishModel& model) {
   Impl& im = *m_impl;
-  const int K = static_cast<int>(model.sections.size());
+  const int K = static_cast<int>(model.sections.size()) + 2 * kBodyCapRings;  // rings
   const int S = model.params.sectionSamples;
-  if (K < 1 || S < 3) {
+  if (K <= 2 * kBodyCapRings || S < 3) {
     im.data = MeshData{};
     im.built = false;
     return im.data;

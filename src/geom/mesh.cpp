@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <unordered_map>
 
 #include <glm/geometric.hpp>
@@ -120,6 +121,81 @@ bool isClosedTwoManifold(const MeshData& m) {
     i = j;
   }
   return true;
+}
+
+namespace {
+
+// Closest point on triangle abc to p (Ericson, Real-Time Collision Detection, 5.1.5).
+glm::dvec3 closestOnTriangle(const glm::dvec3& p, const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c) {
+  const glm::dvec3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = glm::dot(ab, ap), d2 = glm::dot(ac, ap);
+  if (d1 <= 0.0 && d2 <= 0.0) return a;
+  const glm::dvec3 bp = p - b;
+  const double d3 = glm::dot(ab, bp), d4 = glm::dot(ac, bp);
+  if (d3 >= 0.0 && d4 <= d3) return b;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) return a + (d1 / (d1 - d3)) * ab;
+  const glm::dvec3 cp = p - c;
+  const double d5 = glm::dot(ab, cp), d6 = glm::dot(ac, cp);
+  if (d6 >= 0.0 && d5 <= d6) return c;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) return a + (d2 / (d2 - d6)) * ac;
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0) return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
+  const double denom = 1.0 / (va + vb + vc);
+  return a + ab * (vb * denom) + ac * (vc * denom);
+}
+
+}  // namespace
+
+MeshData mirroredThroughZ(const MeshData& in) {
+  MeshData m = in;
+  for (glm::vec3& p : m.positions) p.z = -p.z;
+  for (glm::vec3& n : m.normals) n.z = -n.z;
+  for (std::size_t t = 0; t + 2 < m.indices.size(); t += 3) std::swap(m.indices[t + 1], m.indices[t + 2]);
+  return m;
+}
+
+double distanceToMesh(const MeshData& m, const glm::dvec3& p) {
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t t = 0; t + 2 < m.indices.size(); t += 3) {
+    const glm::dvec3 a = m.positions[m.indices[t]], b = m.positions[m.indices[t + 1]], c = m.positions[m.indices[t + 2]];
+    best = std::min(best, glm::length(p - closestOnTriangle(p, a, b, c)));
+  }
+  return best;
+}
+
+std::size_t coincidentFaceCount(const MeshData& m, double tol) {
+  // Each triangle's corners, quantised and sorted, as a key; equal keys (or neighbours within one quantum) match.
+  struct Key {
+    std::array<long long, 9> q;
+    bool operator<(const Key& o) const { return q < o.q; }
+    bool operator==(const Key& o) const { return q == o.q; }
+  };
+  const double cell = std::max(tol, 1e-12) * 2.0;
+  std::vector<Key> keys;
+  keys.reserve(m.triangleCount());
+  for (std::size_t t = 0; t + 2 < m.indices.size(); t += 3) {
+    std::array<std::array<long long, 3>, 3> c;
+    for (int k = 0; k < 3; ++k) {
+      const glm::vec3 p = m.positions[m.indices[t + static_cast<std::size_t>(k)]];
+      for (int d = 0; d < 3; ++d) c[static_cast<std::size_t>(k)][static_cast<std::size_t>(d)] = std::llround(p[d] / cell);
+    }
+    std::sort(c.begin(), c.end());
+    Key key;
+    for (int k = 0; k < 3; ++k)
+      for (int d = 0; d < 3; ++d) key.q[static_cast<std::size_t>(3 * k + d)] = c[static_cast<std::size_t>(k)][static_cast<std::size_t>(d)];
+    keys.push_back(key);
+  }
+  std::sort(keys.begin(), keys.end());
+  std::size_t pairs = 0;
+  for (std::size_t i = 0; i < keys.size();) {
+    std::size_t j = i;
+    while (j < keys.size() && keys[j] == keys[i]) ++j;
+    pairs += (j - i) * (j - i - 1) / 2;
+    i = j;
+  }
+  return pairs;
 }
 
 bool isOutwardOriented(const MeshData& m) { return isClosedTwoManifold(m) && meshVolume(m) > 0.0; }

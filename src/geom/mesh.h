@@ -38,6 +38,19 @@ bool isClosedTwoManifold(const MeshData& mesh);
 // Consistently oriented closed mesh with positive volume (normals of the winding point outward).
 bool isOutwardOriented(const MeshData& mesh);
 
+// The mirror image through the plane z = 0 (a paired fin's or an eye's far-side twin): positions and normals
+// mirrored, every triangle's winding reversed so it still faces outward; UVs kept.
+MeshData mirroredThroughZ(const MeshData& mesh);
+
+// Distance from a point to the nearest triangle of the mesh (brute force over all triangles; +infinity for a mesh
+// without triangles). World units.
+double distanceToMesh(const MeshData& mesh, const glm::dvec3& p);
+
+// Pairs of triangles with the same three corner positions in any order, each coordinate rounded to a grid of
+// 2 * tolerance world units: the coincident faces (a front and a back copy at one place) that render black in
+// path tracers. Sorts the triangles' keys, O(T log T).
+std::size_t coincidentFaceCount(const MeshData& mesh, double tolerance = 1e-6);
+
 // Constrained triangulation of a simple polygon (closed, last != first, no self-intersections) by ear clipping:
 // n - 2 triangles that tile the polygon exactly (no overlaps), as indices into `polygon`, each counter-clockwise
 // in the polygon's frame (positive signed area as computed by polygonArea in spline.h), whatever the polygon's

@@ -9,7 +9,9 @@
 #include <glm/common.hpp>
 #include <glm/geometric.hpp>
 
+#include "body_surface.h"
 #include "error.h"
+#include "texture_fill.h"
 
 namespace fish {
 
@@ -89,21 +91,8 @@ struct AxisFrame {
   glm::dvec2 o, d, n;
 };
 
-// The extent [lo, hi] across the axis of the polygon's crossings with the normal line at `along`.
 bool sliceAt(const std::vector<double>& al, const std::vector<double>& ac, double along, double& lo, double& hi) {
-  lo = std::numeric_limits<double>::infinity();
-  hi = -lo;
-  const std::size_t n = al.size();
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::size_t j = (i + 1) % n;
-    const double a0 = al[i] - along, a1 = al[j] - along;
-    if ((a0 <= 0.0) == (a1 <= 0.0)) continue;  // half-open rule: a vertex on the line counts once
-    const double t = a0 / (a0 - a1);
-    const double c = ac[i] + t * (ac[j] - ac[i]);
-    lo = std::min(lo, c);
-    hi = std::max(hi, c);
-  }
-  return hi >= lo;
+  return sliceAcross(al, ac, along, lo, hi);
 }
 
 void project(const std::vector<glm::dvec2>& poly, const AxisFrame& f, std::vector<double>& al,
@@ -283,7 +272,8 @@ std::vector<BodySection> sliceSections(const FishModel& m) {
     if (!sliceAt(al, ac, sec.s * len, lo, hi)) lo = hi = 0.0;  // cannot happen for s in (0, 1); stay finite
     sec.center = ax.at(sec.s) + 0.5 * (lo + hi) * f.n;
     sec.a = 0.5 * (hi - lo);
-    sec.b = m.params.depthRatio * sec.a;
+    const double profile = m.params.depthProfile == DepthProfile::Natural ? naturalDepthFactor(sec.s) : 1.0;
+    sec.b = m.params.depthRatio * profile * sec.a;
     sec.shape = ellipseSection(sec.a, sec.b, m.params.sectionPoints);
   }
   return out;
@@ -418,6 +408,24 @@ void checkParams(const ModelParams& p) {
   if (!(p.depthRatio >= 0.01 && p.depthRatio <= 4.0)) bad("depth ratio must be 0.01..4");
   if (!(p.depthScale >= 0.05 && p.depthScale <= 4.0)) bad("depth scale must be 0.05..4");
   if (p.tiltDegrees && !(*p.tiltDegrees >= -45.0 && *p.tiltDegrees <= 45.0)) bad("tilt must be -45..45 degrees");
+  if (p.depthProfile != DepthProfile::Paper && p.depthProfile != DepthProfile::Natural)
+    bad("depth profile must be paper or natural");
+}
+
+std::string_view depthProfileName(DepthProfile p) { return p == DepthProfile::Natural ? "natural" : "paper"; }
+
+std::optional<DepthProfile> parseDepthProfile(std::string_view name) {
+  if (name == "paper") return DepthProfile::Paper;
+  if (name == "natural") return DepthProfile::Natural;
+  return std::nullopt;
+}
+
+void checkFinSettings(const FinSettings& st) {
+  auto bad = [](const std::string& what) { throw Error(ExitCode::Usage, "fin settings: " + what); };
+  for (double v : {st.along, st.up, st.openingDegrees, st.tiltDegrees, st.thicknessPercent})
+    if (!std::isfinite(v)) bad("values must be finite");
+  if (!(st.thicknessPercent >= kMinFinThicknessPercent && st.thicknessPercent <= kMaxFinThicknessPercent))
+    bad("thickness must be 0.1..10 % of the body length");
 }
 
 void checkModel(const FishModel& m) {
@@ -470,9 +478,17 @@ void checkModel(const FishModel& m) {
         !std::isfinite(f.fitMeanError) || !std::isfinite(f.fitMaxError))
       bad(name + " has a non-finite number");
     if (f.paired != isPaired(f.kind)) bad(name + " paired flag does not match its kind");
+    try {
+      checkFinSettings(st);
+    } catch (const Error& e) {
+      bad(name + " " + e.what());
+    }
     checkTexture(f.texture, name);
   }
   checkTexture(m.bodyTexture, "body");
+  if (m.eye && (!finite2(m.eye->center) || !std::isfinite(m.eye->radius) || !(m.eye->radius > 0.0) ||
+                m.eye->radius > std::max(m.photoWidth, m.photoHeight)))
+    bad("eye (needs a finite centre and a radius in (0, photo size])");
 }
 
 std::vector<glm::dvec2> outlinePointsFromContour(const Contour& c) {
@@ -602,6 +618,7 @@ FishModel buildModel(const Project& project, const ModelParams& params) {
   m.fitMeanError = bodyFit.meanError;
   m.fitMaxError = bodyFit.maxError;
   m.bodyTexture = body.texture;
+  fillTransparentColors(m.bodyTexture);
 
   for (Part p : kAllParts) {
     if (p == Part::Body) continue;
@@ -619,6 +636,7 @@ FishModel buildModel(const Project& project, const ModelParams& params) {
     fin.fitMeanError = fit.meanError;
     fin.fitMaxError = fit.maxError;
     fin.texture = ps.texture;
+    fillTransparentColors(fin.texture);
     m.fins.push_back(std::move(fin));
   }
   rebuildSections(m);
@@ -631,8 +649,13 @@ std::vector<glm::vec3> sectionCurveWorld(const FishModel& model, int k, int samp
   std::vector<glm::vec3> out;
   if (k < 0 || k >= static_cast<int>(model.sections.size()) || samples < 3) return out;
   const std::vector<glm::dvec2> pts = model.sections[k].shape.sample(samples);
+  double vMax = 0.0;
+  for (const glm::dvec2 uv : pts) vMax = std::max(vMax, std::abs(uv.y));
+  // The loft's tail taper (body_surface.h), so the curve lies on the mesh.
+  const double tailS = tailApexParam(model);
+  const double taper = tailTaperFactor(model, model.sections[k].s, tailS, vMax * model.params.depthScale);
   out.reserve(pts.size());
-  for (const glm::dvec2 uv : pts) out.push_back(glm::vec3(sectionToWorld(model, k, uv)));
+  for (const glm::dvec2 uv : pts) out.push_back(glm::vec3(sectionToWorld(model, k, {uv.x, uv.y * taper})));
   return out;
 }
 

@@ -3,6 +3,7 @@
 // Entry points shared by the editor and the CLI. Everything here is plain math on fish types (no GL, no OpenCV).
 #include <memory>
 #include <optional>
+#include <string_view>
 #include <vector>
 
 #include "contour.h"
@@ -16,7 +17,8 @@ namespace fish {
 // contour and texture; the photo frame is the body mask's size (the photo's, when the project has one, must match).
 // Throws fish::Error(DataErr) for a contour with fewer than 16 points, a self-intersecting fitted outline, a part
 // mask touching the photo border, fins without a body, a body not segmented; fish::Error(Usage) for params out of
-// range. Fin settings start at zero.
+// range. Fin settings start at zero (thickness: the default). The body and fin textures get their colours filled
+// under the transparent texels (fillTransparentColors, texture_fill.h). No eye (seg::detectEye finds one).
 FishModel buildModel(const Project& project, const ModelParams& params);
 
 // Re-derives axis, sections and fin attachment (attachFins) from model.bodyOutline, the fins' outlines and
@@ -42,9 +44,16 @@ void updateFinDepths(FishModel& model);
 // Validates params (ranges in fish_model.h); throws fish::Error(Usage) naming the bad one.
 void checkParams(const ModelParams& params);
 
+// Validates a fin's settings: finite, thickness in kMin..kMaxFinThicknessPercent; throws fish::Error(Usage).
+void checkFinSettings(const FinSettings& settings);
+
+// "paper" / "natural", as on the command line and in model files.
+std::string_view depthProfileName(DepthProfile p);
+std::optional<DepthProfile> parseDepthProfile(std::string_view name);
+
 // Validates a model from outside (a model file): photo size, params (ranges above), finite numbers everywhere,
-// K sections of M control points each, a non-degenerate axis, fins of fin kinds with at least 3 outline points,
-// textures empty or photo-sized RGBA. Throws fish::Error(DataErr) naming the first bad field.
+// K sections of M control points each, a non-degenerate axis, fins of fin kinds with at least 3 outline points and
+// valid settings (checkFinSettings), textures empty or photo-sized RGBA, an eye with a radius in (0, photo size]. Throws fish::Error(DataErr) naming the first bad field.
 void checkModel(const FishModel& model);
 
 // Contour (integer pixel centres, see contour.h) -> outline points for fitting: each point moved 0.5 px outward
@@ -72,17 +81,24 @@ bool headRightFromOutline(const ClosedBSpline& outline);
 // BodySection::shape (starts at the top, turns towards +v).
 ClosedBSpline ellipseSection(double a, double b, int controlPoints);
 
-// Body surface depth v >= 0 (section units, before depthScale) at a photo point: linear interpolation between the
+// Body surface depth v >= 0 (section units, before depthScale and the tail taper) at a photo point: linear interpolation between the
 // two sections nearest along the axis, each giving the largest v of its curve at the point's u; 0 outside.
 double surfaceDepth(const FishModel& model, glm::dvec2 photo);
 
-// Body mesh: a closed, 2-manifold, outward-facing triangle mesh through every section curve (sectionSamples
-// points each, at t = j / S) closed by one vertex at each end: the outline's extreme points along the axis
-// (world z = 0). Built through OpenMesh (TriMesh topology, face and vertex normals: vertex normal = normalised sum
-// of the unit normals of its faces). UVs = photoToUV of each vertex's photo position (both flanks map onto the
-// photo's body texture, the far side mirrored, no seam: the top and bottom outline points have v = 0 on both).
-// Vertex layout: 0 = tail apex, 1 + k * S + j = sample j of section k, last = snout apex.
+// Body mesh: a closed, 2-manifold, outward-facing triangle mesh through the loft rings of body_surface.h (every
+// section curve, plus kBodyCapRings rings at each end that close it the way the outline does; S =
+// params.sectionSamples points each, at t = j / S), closed by one vertex at each end: the outline's extreme points
+// along the axis (world z = 0). The rings near the tail narrow in depth towards the caudal fin's root (the tail
+// taper, body_surface.h). Built through OpenMesh (TriMesh topology, face and vertex normals: vertex normal =
+// normalised sum of the unit normals of its faces). UVs: photoToUV of each vertex's texture point (body_surface.h:
+// its photo position on the flank, moved inward near the back and belly against the stretch there); both flanks
+// map onto the photo's body texture, the far side mirrored, no seam.
+// Vertex layout: 0 = tail apex, 1 + r * S + j = sample j of ring r (section k is ring kBodyCapRings + k),
+// last = snout apex; (K + 2 kBodyCapRings) S + 2 vertices.
 MeshData bodyMesh(const FishModel& model);
+
+// bodyMesh's vertex of sample j of ring r (section k: r = kBodyCapRings + k).
+inline std::size_t bodyRingVertex(int ring, int j, int S) { return 1 + static_cast<std::size_t>(ring) * S + j; }
 
 // The same mesh, built incrementally for the per-drag path: keeps the OpenMesh topology between calls and only
 // moves vertices and refreshes normals when K and S are unchanged. Not thread-safe; one per viewport/document.
@@ -111,17 +127,40 @@ struct FinMesh {
   Part kind = Part::Dorsal;
   bool twin = false;  // the mirrored far-side copy of a paired fin
   int fin = 0;        // index into FishModel::fins
-  MeshData mesh;      // flat, double-sided (both windings present), UVs into the fin's texture
+  MeshData mesh;      // a closed, outward-facing thin solid, UVs into the fin's texture
+  std::vector<glm::vec3> root;  // the root curve: mid-surface points along the root, world (on the body surface)
 };
-// Each fin: its outline sampled at 4 N points (simple: checked when built), ear-clipped, placed by its settings:
-//   1. tilt: rotation in the photo plane about the base midpoint (counter-clockwise in the side view);
-//   2. shift: along * axis.direction() + up * axis.normalUp() (photo px);
-//   3. opening: rotation about the (moved) base line, the fin's side of the line lifting towards +z;
-//   at world z = depth * depthScale. Vertices 0..P-1 are the front side (normal towards +z when flat, triangles
-// counter-clockwise seen from +z), P..2P-1 the same points with flipped normals and reversed triangles. A paired
-// fin's twin is the mirror image through z = 0 (z -> -z), i.e. at -depth with mirrored opening.
-// UVs = photoToUV of the untransformed outline point.
+// Each fin is a thin closed solid (OpenMesh, like the body):
+//   1. Its outline sampled at 4 N points (finPolygon; simple: checked when built), ear-clipped, refined in its plane
+//      (long edges split, Delaunay flips, smoothing) so it has inner vertices; every triangle gets one.
+//   2. The root: the outline samples between the ones nearest to baseA and baseB, on the side nearer to the base
+//      line; the rest of the outline is the rim.
+//   3. Thickness T = settings.thicknessPercent of the axis length at the root (down to sqrt(0.05) T over the root's
+//      outer thirds), 0 on the rim: t = T r(root position) sqrt(l) (0.35 + 0.65 l), l = dRim / (dRim + dRoot)
+//      (distances in the photo plane), so it tapers towards the rim and ends in a rounded (sqrt-profile) edge.
+//   4. The mid-surface placed by the settings: tilt (rotation in the photo plane about the base midpoint,
+//      counter-clockwise in the side view), shift (along * axis.direction() + up * axis.normalUp(), photo px),
+//      opening (rotation about the moved base line, the fin's side lifting towards +z), at world z =
+//      depth * depthScale. Then the root is moved onto the body surface (BodySurface): a median fin's onto the
+//      mesh's outline at z = 0 (the ridge), a paired fin's onto the flank at its photo position with u kept 10 % of
+//      the half-height inside (as the depth rule of attachFins), the move fading out (quadratically) over 35 % of
+//      the fin's reach from the root; a paired fin is then lifted wherever it would lie under the surface (plus half
+//      its thickness away from the root), so it lies on the flank and never inside the body.
+//   5. Front and back: the mid-surface offset by +-t / 2 along its normal (front = the side facing +z when flat);
+//      one vertex where t = 0 (the rim), a strip of triangles closing the root.
+// No two triangles coincide. Every vertex's UV = photoToUV of its untransformed outline point, so both sides show the
+// photo's fin (the far side mirrored). A paired fin's twin is the mirror image through z = 0.
 std::vector<FinMesh> finMeshes(const FishModel& model);
+
+// Largest distance from a fin's root curve (FinMesh::root) to the body mesh, over all fins (world units = photo px;
+// 0 without fins).
+double maxFinRootGap(const MeshData& body, const std::vector<FinMesh>& fins);
+
+// The eyes: none unless params.eyes and model.eye; else the near and the far eye (mirror image through z = 0). Each
+// is a closed lens: a disc of eye.radius on the body surface around eye.center (BodySurface), its front a spherical
+// cap bulging 0.3 radius out along the surface normal at the centre, its back sunk as deep; UVs = photoToUV of each
+// vertex's photo point (the eye is textured from the body texture).
+std::vector<MeshData> eyeMeshes(const FishModel& model);
 
 // Sample points of a fin outline used by finMeshes (4 N points at t = i / 4N).
 std::vector<glm::dvec2> finPolygon(const FinModel& fin);

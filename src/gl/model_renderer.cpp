@@ -3,13 +3,13 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <deque>
 #include <string>
 
 #include <glm/geometric.hpp>
 #include <glm/mat3x3.hpp>
 
 #include "geom/error.h"
+#include "geom/texture_fill.h"
 #include "gl/objects.h"
 #include "gl/shaders.h"
 
@@ -109,37 +109,6 @@ void checkMesh(const MeshData& m, const std::string& what) {
     if (i >= n)
       fail(ExitCode::DataErr, what + " has index " + std::to_string(i) + " >= " + std::to_string(n) + " vertices");
   if (n > 0x0FFFFFFFu) fail(ExitCode::DataErr, what + " has too many vertices");
-}
-
-// Texture colours spread into the transparent texels (each takes the colour of its nearest opaque texel in a
-// breadth-first flood), so bilinear filtering and mipmaps at a cut-out's edge do not blend in the black that
-// seg::cutoutTexture leaves outside the mask. Alpha is kept.
-Image padColors(const Image& rgba) {
-  Image out = rgba;
-  const int w = out.width, h = out.height;
-  std::vector<std::uint8_t> done(static_cast<std::size_t>(w) * h, 0);
-  std::deque<int> queue;
-  for (int i = 0; i < w * h; ++i)
-    if (out.pixels[std::size_t(i) * 4 + 3] > 0) {
-      done[std::size_t(i)] = 1;
-      queue.push_back(i);
-    }
-  if (queue.empty()) return out;
-  while (!queue.empty()) {
-    const int i = queue.front();
-    queue.pop_front();
-    const int x = i % w, y = i / w;
-    const int next[4][2] = {{x - 1, y}, {x + 1, y}, {x, y - 1}, {x, y + 1}};
-    for (const auto& q : next) {
-      if (q[0] < 0 || q[1] < 0 || q[0] >= w || q[1] >= h) continue;
-      const int j = q[1] * w + q[0];
-      if (done[std::size_t(j)]) continue;
-      done[std::size_t(j)] = 1;
-      std::copy_n(out.pixels.data() + std::size_t(i) * 4, 3, out.pixels.data() + std::size_t(j) * 4);
-      queue.push_back(j);
-    }
-  }
-  return out;
 }
 
 int mipLevels(int w, int h) {
@@ -264,7 +233,7 @@ struct FinDraw {
 
 struct ModelRenderer::Impl {
   Program shade, silhouette, lines;
-  GeometryBuffers body, fins;
+  GeometryBuffers body, fins, eyes;
   Bounds3 bodyBounds, finBounds;
   std::vector<FinDraw> finDraws;
   TextureSlot bodyTexture;
@@ -295,7 +264,9 @@ struct ModelRenderer::Impl {
       for (std::size_t i = 0; i < static_cast<std::size_t>(image.width) * image.height; ++i)
         for (std::size_t c = 0; c < 3; ++c) rgba.pixels[i * 4 + c] = image.pixels[i * 3 + c];
     }
-    rgba = padColors(rgba);
+    // Colours under the transparent texels, so bilinear filtering and mipmaps at a cut-out's edge do not blend in
+    // the black that seg::cutoutTexture leaves outside the mask (built models already have them: idempotent).
+    fillTransparentColors(rgba);
     if (slot.texture.empty() || slot.texture.size() != glm::ivec2(image.width, image.height)) {
       slot.texture = Texture2D::create(image.width, image.height, GL_RGBA8, mipLevels(image.width, image.height));
       slot.texture.setFilters(GL_LINEAR_MIPMAP_LINEAR, GL_LINEAR);
@@ -366,6 +337,21 @@ void ModelRenderer::setFinMeshes(std::span<const FinMesh> fins) {
     for (const glm::vec3& p : f.mesh.positions) d.finBounds.add(p);
   }
   d.fins.upload(positions, normals, uvs, idx);
+}
+
+void ModelRenderer::setEyeMeshes(std::span<const MeshData> eyes) {
+  std::vector<glm::vec3> positions, normals;
+  std::vector<glm::vec2> uvs;
+  std::vector<std::uint32_t> idx;
+  for (const MeshData& e : eyes) {
+    checkMesh(e, "eye mesh");
+    const auto base = static_cast<std::uint32_t>(positions.size());
+    positions.insert(positions.end(), e.positions.begin(), e.positions.end());
+    normals.insert(normals.end(), e.normals.begin(), e.normals.end());
+    uvs.insert(uvs.end(), e.uvs.begin(), e.uvs.end());
+    for (std::uint32_t i : e.indices) idx.push_back(base + i);
+  }
+  m_impl->eyes.upload(positions, normals, uvs, idx);
 }
 
 void ModelRenderer::setBodyTexture(const Image& rgba) { m_impl->setTexture(m_impl->bodyTexture, rgba, "body texture"); }
@@ -458,6 +444,7 @@ void ModelRenderer::render(RenderTarget& target, const ViewParams& view, const R
     p.setUniform("u_viewProjection", viewProjection);
     p.setUniform("u_alphaTest", false);
     d.body.draw(0, d.body.indexCount);
+    d.eyes.draw(0, d.eyes.indexCount);
     if (!style.bodyOnly) drawFins(p);
     return;
   }
@@ -495,7 +482,8 @@ void ModelRenderer::render(RenderTarget& target, const ViewParams& view, const R
   p.setUniform("u_textured", style.textured && d.bodyTexture.present());
   d.textureOf(d.bodyTexture).bind(0);
   d.body.draw(0, d.body.indexCount);
-  // Fins: flat and seen from both sides.
+  d.eyes.draw(0, d.eyes.indexCount);
+  // Fins: closed solids, drawn without culling and lit on the side seen (a fin mesh from a caller may be flat).
   glDisable(GL_CULL_FACE);
   if (!style.bodyOnly) {
     p.setUniform("u_doubleSided", true);

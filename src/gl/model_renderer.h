@@ -65,7 +65,7 @@ class ModelRenderer {
   ModelRenderer(const ModelRenderer&) = delete;
   ModelRenderer& operator=(const ModelRenderer&) = delete;
 
-  // Everything of `model`: photo frame, fish::bodyMesh, fish::finMeshes, the body and fin textures, the section
+  // Everything of `model`: photo frame, fish::bodyMesh, fish::finMeshes, fish::eyeMeshes, the body and fin textures, the section
   // curves and the body axis (for presetView). Throws fish::Error(DataErr) for meshes that are inconsistent (see
   // setBodyMesh) and whatever geom throws.
   void setModel(const FishModel& model);
@@ -81,6 +81,8 @@ class ModelRenderer {
   void updateBodyMesh(const MeshData& mesh) { setBodyMesh(mesh); }
   // Fin meshes; each draws with the texture of its FinMesh::fin (setFinTexture). Checked like setBodyMesh.
   void setFinMeshes(std::span<const FinMesh> fins);
+  // Eye meshes (fish::eyeMeshes): closed solids drawn like the body, with the body texture. Checked like setBodyMesh.
+  void setEyeMeshes(std::span<const MeshData> eyes);
   // RGBA textures (4 channels; 3-channel RGB is taken as opaque), any size, usually the photo's. An empty image means
   // "no texture": the body then shades with `albedo`, a fin with `albedo` and no alpha test. Re-uploaded only when
   // the pixels differ from the last upload. Throws fish::Error(DataErr) for other channel counts or a size mismatch.

@@ -14,6 +14,7 @@ void ModelRenderer::setModel(const FishModel& model) {
   setBodyMesh(bodyMesh(model));
   const std::vector<FinMesh> fins = finMeshes(model);
   setFinMeshes(fins);
+  setEyeMeshes(eyeMeshes(model));
   setBodyTexture(model.bodyTexture);
   setFinTextureCount(model.fins.size());
   for (std::size_t i = 0; i < model.fins.size(); ++i) setFinTexture(i, model.fins[i].texture);

@@ -19,6 +19,7 @@
 #include <tiny_gltf.h>
 
 #include "geom/error.h"
+#include "geom/texture_fill.h"
 #include "io/atomic_file.h"
 #include "io/file_util.h"
 #include "io/gltf_builder.h"
@@ -55,15 +56,15 @@ constexpr const char* k_root = "asset.extras.fishmodel";
 [[maybe_unused]] void memberGuards(const FishModel& m, const ModelParams& p, const BodyAxis& a, const BodySection& s,
                                    const FinModel& f, const FinSettings& fs, const ClosedBSpline& c,
                                    const MeshData& md, const FinMesh& fm) {
-  [[maybe_unused]] const auto& [m1, m2, m3, m4, m5, m6, m7, m8, m9, m10] = m;
-  [[maybe_unused]] const auto& [p1, p2, p3, p4, p5, p6, p7, p8, p9, p10] = p;
+  [[maybe_unused]] const auto& [m1, m2, m3, m4, m5, m6, m7, m8, m9, m10, m11] = m;
+  [[maybe_unused]] const auto& [p1, p2, p3, p4, p5, p6, p7, p8, p9, p10, p11, p12] = p;
   [[maybe_unused]] const auto& [a1, a2, a3, a4] = a;
   [[maybe_unused]] const auto& [s1, s2, s3, s4, s5] = s;
   [[maybe_unused]] const auto& [f1, f2, f3, f4, f5, f6, f7, f8, f9, f10] = f;
-  [[maybe_unused]] const auto& [fs1, fs2, fs3, fs4] = fs;
+  [[maybe_unused]] const auto& [fs1, fs2, fs3, fs4, fs5] = fs;
   [[maybe_unused]] const auto& [c1] = c;
   [[maybe_unused]] const auto& [md1, md2, md3, md4] = md;
-  [[maybe_unused]] const auto& [fm1, fm2, fm3, fm4] = fm;
+  [[maybe_unused]] const auto& [fm1, fm2, fm3, fm4, fm5] = fm;
 }
 
 std::string str(std::size_t v) { return std::to_string(v); }
@@ -104,7 +105,7 @@ class ModelReader : private detail::JsonFields {
     if (version != kModelVersion)
       fail("", "model file version " + version.dump() + " is not supported (this build reads version " +
                    std::to_string(kModelVersion) + ")");
-    onlyKeys(fm, {"version", "photo", "params", "body", "fins"}, r);
+    onlyKeys(fm, {"version", "photo", "params", "body", "fins", "eye"}, r);
 
     FishModel m;
     readPhoto(need(fm, "photo", r), r + ".photo", m);
@@ -124,6 +125,7 @@ class ModelReader : private detail::JsonFields {
                  "repeats " + quote(partName(m.fins[i].kind)) + " (one fin per kind; fins[" + str(j) + "] has it)");
       }
     }
+    if (auto eye = fm.find("eye"); eye != fm.end()) m.eye = readEye(*eye, r + ".eye");  // optional: absent = none
     return m;
   }
 
@@ -178,11 +180,24 @@ class ModelReader : private detail::JsonFields {
       fail(w, "is " + sizeText(m_width, m_height) + ", more than " + str(seg::kMaxPhotoPixels) + " pixels");
   }
 
+  EyeModel readEye(const json& j, const std::string& w) const {
+    object(j, w);
+    onlyKeys(j, {"center", "radius"}, w);
+    EyeModel e;
+    e.center = point(need(j, "center", w), w + ".center");
+    e.radius = nonNegative(need(j, "radius", w), w + ".radius");
+    if (!(e.radius > 0.0) || e.radius > std::max(m_width, m_height))
+      fail(w + ".radius", "must be in (0, " + std::to_string(std::max(m_width, m_height)) + "], got " +
+                              numberText(e.radius));
+    return e;
+  }
+
   ModelParams readParams(const json& j, const std::string& w) const {
     object(j, w);
     onlyKeys(j,
              {"sections", "section_points", "section_samples", "body_spline_points", "fin_spline_points",
-              "fin_kind_spline_points", "depth_ratio", "depth_scale", "head_override", "tilt_override_degrees"},
+              "fin_kind_spline_points", "depth_ratio", "depth_scale", "head_override", "tilt_override_degrees",
+              "depth_profile", "eyes"},
              w);
     ModelParams p;
     auto count = [&](const char* key) { return integer(need(j, key, w), w + "." + key, INT_MIN, INT_MAX); };
@@ -215,6 +230,14 @@ class ModelReader : private detail::JsonFields {
       if (!tilt.is_number()) fail(w + ".tilt_override_degrees", "must be \"auto\" or a number, got " + describe(tilt));
       p.tiltDegrees = number(tilt, w + ".tilt_override_degrees");
     }
+    // Optional (absent: the defaults, as in files from before they existed).
+    if (auto dp = j.find("depth_profile"); dp != j.end()) {
+      const std::optional<DepthProfile> profile =
+          dp->is_string() ? parseDepthProfile(dp->get_ref<const std::string&>()) : std::nullopt;
+      if (!profile) fail(w + ".depth_profile", "must be \"paper\" or \"natural\", got " + describe(*dp));
+      p.depthProfile = *profile;
+    }
+    if (auto eyes = j.find("eyes"); eyes != j.end()) p.eyes = boolean(*eyes, w + ".eyes");
     // The ranges are the model builder's (one definition for the CLI, the editor and files).
     try {
       checkParams(p);
@@ -287,11 +310,19 @@ class ModelReader : private detail::JsonFields {
     f.paired = boolean(need(j, "paired", w), w + ".paired");
     const std::string ws = w + ".settings";
     const json& st = object(need(j, "settings", w), ws);
-    onlyKeys(st, {"along", "up", "opening_degrees", "tilt_degrees"}, ws);
+    onlyKeys(st, {"along", "up", "opening_degrees", "tilt_degrees", "thickness_percent"}, ws);
     f.settings.along = coordinate(need(st, "along", ws), ws + ".along");
     f.settings.up = coordinate(need(st, "up", ws), ws + ".up");
     f.settings.openingDegrees = number(need(st, "opening_degrees", ws), ws + ".opening_degrees");
     f.settings.tiltDegrees = number(need(st, "tilt_degrees", ws), ws + ".tilt_degrees");
+    if (auto th = st.find("thickness_percent"); th != st.end()) {  // optional: absent = the default
+      f.settings.thicknessPercent = number(*th, ws + ".thickness_percent");
+      if (!(f.settings.thicknessPercent >= kMinFinThicknessPercent &&
+            f.settings.thicknessPercent <= kMaxFinThicknessPercent))
+        fail(ws + ".thickness_percent", "must be in " + numberText(kMinFinThicknessPercent) + ".." +
+                                            numberText(kMaxFinThicknessPercent) + ", got " +
+                                            numberText(f.settings.thicknessPercent));
+    }
     f.texture = texture(need(j, "texture", w), w + ".texture");
     return f;
   }
@@ -407,6 +438,9 @@ json extrasJson(const FishModel& m, const StoredTexture& bodyTex, const std::vec
   for (Part k : kAllParts)
     if (const int n = p.finKindSplinePoints[static_cast<std::size_t>(partIndex(k))]; n != 0) kinds[partName(k)] = n;
   if (!kinds.empty()) params["fin_kind_spline_points"] = kinds;  // absent: all 0 (files from before keep their bytes)
+  // Likewise written only when not the default.
+  if (p.depthProfile != DepthProfile::Paper) params["depth_profile"] = std::string(depthProfileName(p.depthProfile));
+  if (!p.eyes) params["eyes"] = false;
   json sections = json::array();
   for (const BodySection& s : m.sections)
     sections.push_back(
@@ -435,12 +469,16 @@ json extrasJson(const FishModel& m, const StoredTexture& bodyTex, const std::vec
                       {"opening_degrees", f.settings.openingDegrees},
                       {"tilt_degrees", f.settings.tiltDegrees}}},
                     {"texture", textureJson(finTex[i])}});
+    if (f.settings.thicknessPercent != kDefaultFinThicknessPercent)
+      fins.back()["settings"]["thickness_percent"] = f.settings.thicknessPercent;
   }
-  return {{"version", kModelVersion},
-          {"photo", {{"width", m.photoWidth}, {"height", m.photoHeight}}},
-          {"params", std::move(params)},
-          {"body", std::move(body)},
-          {"fins", std::move(fins)}};
+  json out = {{"version", kModelVersion},
+              {"photo", {{"width", m.photoWidth}, {"height", m.photoHeight}}},
+              {"params", std::move(params)},
+              {"body", std::move(body)},
+              {"fins", std::move(fins)}};
+  if (m.eye) out["eye"] = {{"center", pointJson(m.eye->center)}, {"radius", m.eye->radius}};
+  return out;
 }
 
 // nlohmann -> tinygltf::Value for asset.extras. (tinygltf drops nulls and writes empty arrays as null; the schema
@@ -608,9 +646,9 @@ class GlbBuilder {
       mat.pbrMetallicRoughness.baseColorTexture.index = static_cast<int>(gltf.textures.size() - 1);
     }
     if (fin) {
-      mat.alphaMode = "MASK";  // the fin's outline is its texture's alpha (the segmentation mask)
+      // The fin's outline is its texture's alpha (the segmentation mask); a fin is a closed solid, so single-sided.
+      mat.alphaMode = "MASK";
       mat.alphaCutoff = 0.5;
-      mat.doubleSided = true;
     }
     gltf.materials.push_back(std::move(mat));
     return static_cast<int>(gltf.materials.size() - 1);
@@ -1228,6 +1266,17 @@ std::vector<std::uint8_t> encodeModelGlb(const FishModel& model, const MeshData&
   for (const FinMesh& fm : fins) checkMesh(fm.mesh, "a " + std::string(partName(fm.kind)) + " fin");
   const std::vector<std::size_t> owner = matchFinMeshes(model, fins);
 
+  // Colours under the transparent texels (already so for built models: the fill is idempotent).
+  Image bodyTexture = model.bodyTexture;
+  fillTransparentColors(bodyTexture);
+  std::vector<Image> finTextures;
+  for (const FinModel& f : model.fins) {
+    finTextures.push_back(f.texture);
+    fillTransparentColors(finTextures.back());
+  }
+  const std::vector<MeshData> eyes = eyeMeshes(model);
+  for (const MeshData& e : eyes) checkMesh(e, "an eye");
+
   // Crop rectangles: every non-zero texel, every texel a UV can sample, one texel of zeros around that.
   auto cropFor = [&](const Image& tex, const std::vector<const MeshData*>& meshes) {
     Rect r = nonZeroBounds(tex);
@@ -1239,18 +1288,21 @@ std::vector<std::uint8_t> encodeModelGlb(const FishModel& model, const MeshData&
   GlbBuilder b;
   StoredTexture bodyTex;
   std::vector<StoredTexture> finTex(model.fins.size());
-  if (!model.bodyTexture.empty()) {
-    bodyTex.rect = cropFor(model.bodyTexture, {&body});
-    bodyTex.image = b.addImage(cropImage(model.bodyTexture, bodyTex.rect), "body");
+  if (!bodyTexture.empty()) {
+    std::vector<const MeshData*> users = {&body};  // the body and the eyes
+    for (const MeshData& e : eyes) users.push_back(&e);
+    bodyTex.rect = cropFor(bodyTexture, users);
+    bodyTex.image = b.addImage(cropImage(bodyTexture, bodyTex.rect), "body");
   }
   for (std::size_t i = 0; i < model.fins.size(); ++i) {
     const FinModel& f = model.fins[i];
-    if (f.texture.empty()) continue;
+    const Image& texture = finTextures[i];
+    if (texture.empty()) continue;
     std::vector<const MeshData*> users;  // the fin's mesh and its twin's
     for (std::size_t k = 0; k < fins.size(); ++k)
       if (owner[k] == i) users.push_back(&fins[k].mesh);
-    finTex[i].rect = cropFor(f.texture, users);
-    finTex[i].image = b.addImage(cropImage(f.texture, finTex[i].rect), std::string(partName(f.kind)));
+    finTex[i].rect = cropFor(texture, users);
+    finTex[i].image = b.addImage(cropImage(texture, finTex[i].rect), std::string(partName(f.kind)));
   }
 
   // Every parameter, checked by the loader's own reader before anything is written.
@@ -1261,6 +1313,10 @@ std::vector<std::uint8_t> encodeModelGlb(const FishModel& model, const MeshData&
   if (!body.positions.empty()) {
     const int mat = b.addMaterial("body", bodyTex.image, false);
     children.push_back(b.addMeshNode("body", body, mat, bodyTex.image >= 0 ? &bodyTex.rect : nullptr, w, h));
+    // The eyes share the body's material: their UVs point at the eye in the body texture.
+    for (std::size_t e = 0; e < eyes.size(); ++e)
+      children.push_back(b.addMeshNode(e == 0 ? "eye" : "eye_twin", eyes[e], mat,
+                                       bodyTex.image >= 0 ? &bodyTex.rect : nullptr, w, h));
   }
   std::vector<int> finMaterial(model.fins.size(), -1);
   for (std::size_t k = 0; k < fins.size(); ++k) {

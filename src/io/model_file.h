@@ -5,27 +5,34 @@
 // What a viewer sees (glTF frames: y up, metres):
 //  - scene 0 has one root node "fish" whose scale and translation make the model 1 unit (1 m) across its largest
 //    extent and centre it at the origin; under it one node + mesh per part: "body", then each fin by part name
-//    ("dorsal", "pectoral", ...), and "<name>_twin" for the mirrored far-side copy of a paired fin.
+//    ("dorsal", "pectoral", ...), and "<name>_twin" for the mirrored far-side copy of a paired fin; with an eye (and
+//    params.eyes) "eye" and "eye_twin" after the body (fish::eyeMeshes).
 //  - Each mesh has one triangle primitive: POSITION (float VEC3, world frame of fish_model.h, photo pixels, with
 //    min/max), NORMAL (unit float VEC3), TEXCOORD_0 (float VEC2), indices (UNSIGNED_INT).
-//  - Materials: "body" (opaque, single-sided) and one per fin (alphaMode MASK, cutoff 0.5, double-sided; a twin
-//    shares its fin's material). baseColorTexture is an embedded PNG (bufferView, image/png): the part's photo-size
-//    RGBA texture cropped to the rectangle that holds every non-zero pixel and every texel the part's UVs can sample
-//    (plus one pixel), with the UVs remapped to the crop. Pixels outside the crop are all zero, so the crop offset
-//    rebuilds the photo-size texture exactly. A part without a texture gets a plain white material.
+//  - Materials: "body" (OPAQUE, single-sided; the eyes use it too) and one per fin (alphaMode MASK, cutoff 0.5,
+//    single-sided: every mesh is a closed solid; a twin shares its fin's material). baseColorTexture is an embedded
+//    PNG (bufferView, image/png): the part's photo-size RGBA texture with the colours under its transparent texels
+//    filled (fish::fillTransparentColors; alpha unchanged; built models have them already) cropped to the
+//    rectangle that holds every non-zero pixel and every texel the part's UVs can sample (plus one pixel), with the
+//    UVs remapped to the crop. Pixels outside the crop are all zero, so the crop offset rebuilds the photo-size
+//    texture exactly. A part without a texture gets a plain white material.
 //
 // What fishmodel reads back: asset.extras.fishmodel, every editable parameter in photo pixels, doubles written
 // shortest-round-trip so they load bit-exact (version 1):
 //   { "version": 1, "photo": {"width": W, "height": H},
 //     "params": {"sections", "section_points", "section_samples", "body_spline_points", "fin_spline_points",
 //                "depth_ratio", "depth_scale", "head_override": "auto"|"right"|"left",
-//                "tilt_override_degrees": "auto"|number},
+//                "tilt_override_degrees": "auto"|number, ["fin_kind_spline_points": {KIND: N}],
+//                ["depth_profile": "paper"|"natural"], ["eyes": bool]},
 //     "body": {"outline": [[x, y], ...], "fit_error": [mean, max],
 //              "axis": {"tail": [x, y], "snout": [x, y], "head_right": bool, "tilt_degrees": number},
 //              "sections": [{"s", "center": [x, y], "a", "b", "shape": [[u, v], ...]}, ...], "texture": TEX},
 //     "fins": [{"kind": "dorsal"|..., "outline": [[x, y], ...], "fit_error": [mean, max], "base": [[x, y], [x, y]],
-//               "depth", "paired": bool, "settings": {"along", "up", "opening_degrees", "tilt_degrees"},
-//               "texture": TEX}, ...] }
+//               "depth", "paired": bool, "settings": {"along", "up", "opening_degrees", "tilt_degrees",
+//               ["thickness_percent"]}, "texture": TEX}, ...],
+//     ["eye": {"center": [x, y], "radius": r}] }
+//   [...]: optional, written only when not the default (depth_profile "paper", eyes true, thickness_percent
+//   kDefaultFinThicknessPercent, no eye), so files from before they existed load with the defaults.
 //   TEX = "none" | {"image": index into glTF images, "offset": [x, y], "size": [w, h]} (crop rectangle, photo px).
 // At most one fin per fin kind (what buildModel makes from a Project). The meshes in the file are derived data
 // (fish::bodyMesh / fish::finMeshes of those parameters) for viewers; the loader validates them but rebuilds

@@ -100,10 +100,10 @@ TEST_P(ModelCliFish, BuildThenRenderSilhouetteMatchesTheMasks) {
   EXPECT_GT(j["seconds"].get<double>(), 0.0);
   ASSERT_TRUE(fs::exists(model));
   {
-    // 0 errors from the Khronos validator (warnings and infos allowed); fails, never skips, without node.
+    // 0 errors and 0 warnings from the Khronos validator (infos allowed); fails, never skips, without node.
     const std::string cmd = quote(std::string(FISH_NODE_EXECUTABLE)) + " " +
-                            quote(fs::path(FISH_SOURCE_DIR) / "tests" / "io" / "gltf_validate.mjs") + " " +
-                            quote(model) + " > " + quote(tmp / "validator.txt") + " 2>&1";
+                            quote(fs::path(FISH_SOURCE_DIR) / "tests" / "io" / "gltf_validate.mjs") +
+                            " --no-warnings " + quote(model) + " > " + quote(tmp / "validator.txt") + " 2>&1";
     EXPECT_EQ(std::system(cmd.c_str()), 0) << slurp(tmp / "validator.txt");
   }
 
@@ -131,13 +131,20 @@ TEST_P(ModelCliFish, BuildThenRenderSilhouetteMatchesTheMasks) {
   ASSERT_EQ(r.status, 0) << r.err;
   const double bodyIou = iou(seg::loadMask(tmp / "body.png"), bodyMask);
 
-  std::printf("%-20s parts %zu  vertices %6ld  fit mean %.3f max %.3f px  IoU fish %.4f  body %.4f\n", name.c_str(),
-              parts.size(), j["vertices"].get<long>(), j["spline_fit"]["mean"].get<double>(),
-              j["spline_fit"]["max"].get<double>(), fishIou, bodyIou);
+  // Every fin's root lies on the body: the largest root-to-surface distance within 0.5 % of the body length.
+  const double gap = j["fin_root_gap"]["percent"].get<double>();
+  std::printf("%-20s parts %zu  vertices %6ld  fit mean %.3f max %.3f px  IoU fish %.4f  body %.4f  root gap %.4f %%"
+              "  eye %s\n",
+              name.c_str(), parts.size(), j["vertices"].get<long>(), j["spline_fit"]["mean"].get<double>(),
+              j["spline_fit"]["max"].get<double>(), fishIou, bodyIou, gap, j["eye"].dump().c_str());
   RecordProperty("iou_fish", std::to_string(fishIou));
   RecordProperty("iou_body", std::to_string(bodyIou));
-  EXPECT_GE(fishIou, 0.95) << name;
+  RecordProperty("fin_root_gap_percent", std::to_string(gap));
+  // The fins are solids now: the side view must not grow past the whole-fish truth.
+  EXPECT_GE(fishIou, 0.96) << name;
   EXPECT_GE(bodyIou, 0.95) << name;
+  EXPECT_GE(gap, 0.0);
+  EXPECT_LE(gap, 0.5) << name;
   fs::remove_all(tmp);
 }
 
@@ -208,9 +215,48 @@ TEST_F(ModelCli, BuildParamsAreApplied) {
   const Result r = run("build " + photoAndBody() + " -o " + quote(out) + params, tmp);
   ASSERT_EQ(r.status, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);
-  // K = 12 sections of S = 32 samples, plus the two end vertices.
-  EXPECT_EQ(j["body"]["vertices"].get<long>(), 12 * 32 + 2);
-  EXPECT_EQ(j["vertices"].get<long>(), j["body"]["vertices"].get<long>()) << "no fins";
+  // K = 12 sections and 2 x 3 cap rings of S = 32 samples, plus the two end vertices.
+  EXPECT_EQ(j["body"]["vertices"].get<long>(), (12 + 6) * 32 + 2);
+  EXPECT_EQ(j["vertices"].get<long>(), j["body"]["vertices"].get<long>()) << "no fins, no eye on the clownfish";
+  EXPECT_TRUE(j["eye"].is_null());
+  EXPECT_EQ(j["fin_root_gap"]["px"].get<double>(), 0.0);
+}
+
+// --depth-profile, --fin-thickness and --no-eyes reach the model file; the eye found on the dolphinfish photo (a
+// dark disc near the snout) becomes two eye meshes unless --no-eyes.
+TEST_F(ModelCli, LookOptionsAreApplied) {
+  const fs::path fishDir = fs::path(FISH_DATA_DIR) / "dolphinfish";
+  const std::string in = quote(fishDir / "photo.png") + " --part " +
+                         quote("body=" + (fishDir / "scribble_body.png").string()) + " --part " +
+                         quote("caudal=" + (fishDir / "scribble_caudal.png").string());
+  Result r = run("build " + in + " -o " + quote(tmp / "eyes.glb"), tmp);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const nlohmann::json withEyes = nlohmann::json::parse(r.out);
+  ASSERT_TRUE(withEyes["eye"].is_object()) << r.out;
+  EXPECT_GT(withEyes["eye"]["radius"].get<double>(), 2.0);
+  const std::string eyesFile = slurp(tmp / "eyes.glb");
+  EXPECT_NE(eyesFile.find("\"eye_twin\""), std::string::npos);
+  r = run("build " + in + " -o " + quote(tmp / "plain.glb") + " --no-eyes --depth-profile natural --fin-thickness 3",
+          tmp);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const nlohmann::json plain = nlohmann::json::parse(r.out);
+  EXPECT_TRUE(plain["eye"].is_null());
+  EXPECT_LT(plain["vertices"].get<long>(), withEyes["vertices"].get<long>());
+  EXPECT_LE(plain["fin_root_gap"]["percent"].get<double>(), 0.5);
+  const std::string plainFile = slurp(tmp / "plain.glb");
+  EXPECT_EQ(plainFile.find("\"eye_twin\""), std::string::npos);
+  EXPECT_NE(plainFile.find("\"depth_profile\":\"natural\""), std::string::npos);
+  EXPECT_NE(plainFile.find("\"thickness_percent\":3"), std::string::npos);
+  EXPECT_NE(plainFile.find("\"eyes\":false"), std::string::npos);
+  // Three-quarter renders say where their camera was.
+  r = run("render " + quote(tmp / "eyes.glb") + " -o " + quote(tmp / "tq.png") + " --view three-quarter --size 80x50",
+          tmp);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const nlohmann::json cam = nlohmann::json::parse(r.out)["camera"];
+  ASSERT_TRUE(cam.is_object()) << r.out;
+  EXPECT_EQ(cam["eye"].size(), 3u);
+  EXPECT_EQ(cam["fov_y_degrees"].get<double>(), 30.0);
+  EXPECT_TRUE(cam["perspective"].get<bool>());
 }
 
 TEST_F(ModelCli, RenderViewsAndSizes) {
@@ -258,6 +304,11 @@ TEST_F(ModelCli, BadBuildInputs) {
   expectRefused(base + " --sections -4", 64, "--sections", out);
   expectRefused(base + " --sections", 64, "needs a value", out);
   expectRefused(base + " --bogus", 64, "unknown option", out);
+  expectRefused(base + " --depth-profile flat", 64, "--depth-profile must be paper or natural", out);
+  expectRefused(base + " --fin-thickness 0", 64, "--fin-thickness", out);
+  expectRefused(base + " --fin-thickness 11", 64, "--fin-thickness", out);
+  expectRefused(base + " --fin-thickness nan", 64, "--fin-thickness", out);
+  expectRefused(base + " --fin-thickness", 64, "needs a value", out);
   expectRefused("build " + photoAndBody(), 64, "-o", out);
   expectRefused("build -o " + quote(out), 64, "missing PHOTO", out);
   expectRefused("build " + quote(fs::path(FISH_DATA_DIR) / "clownfish" / "photo.png") + " -o " + quote(out), 64,

@@ -598,6 +598,46 @@ TEST(ModelCommands, BadInputLeavesDocumentUnchanged) {
   EXPECT_EQ(*d.model(), m);
 }
 
+// The look controls: fin thickness (checked range), the depth profile (re-derives the sections) and the eyes switch
+// (keeps the eye, only hides it), each one undo step.
+TEST(ModelCommands, ThicknessDepthProfileAndEyes) {
+  Document d;
+  newFishDocument(d);
+  d.buildModel();
+  FinSettings thick = d.model()->fins[0].settings;
+  thick.thicknessPercent = 3.0;
+  ASSERT_TRUE(d.setFinSettings(0, thick));
+  EXPECT_EQ(d.model()->fins[0].settings.thicknessPercent, 3.0);
+  FinSettings bad = thick;
+  bad.thicknessPercent = 20.0;
+  EXPECT_THROW(d.setFinSettings(0, bad), Error);
+  bad.thicknessPercent = 0.0;
+  EXPECT_THROW(d.setFinSettings(0, bad), Error);
+  EXPECT_EQ(d.model()->fins[0].settings.thicknessPercent, 3.0);
+
+  ModelParams natural = d.modelParams();
+  natural.depthProfile = DepthProfile::Natural;
+  const double bTail = d.model()->sections.front().b;
+  ASSERT_TRUE(d.setModelParams(natural, "Depth profile"));
+  EXPECT_LT(d.model()->sections.front().b, 0.6 * bTail);  // thinner at the tail
+  EXPECT_EQ(d.model()->fins[0].settings.thicknessPercent, 3.0);
+
+  FishModel withEye = *d.model();
+  withEye.eye = EyeModel{{150, 62}, 4};
+  d.setModel(withEye, "Eye");
+  ModelParams off = d.modelParams();
+  off.eyes = false;
+  ASSERT_TRUE(d.setModelParams(off, "Hide eyes"));
+  EXPECT_FALSE(d.model()->params.eyes);
+  ASSERT_TRUE(d.model()->eye);
+  EXPECT_EQ(*d.model()->eye, *withEye.eye);
+  EXPECT_EQ(d.model()->sections, withEye.sections);  // nothing else changed
+  ASSERT_TRUE(d.undo());
+  EXPECT_TRUE(d.model()->params.eyes);
+  ASSERT_TRUE(d.undo());
+  EXPECT_FALSE(d.model()->eye);
+}
+
 TEST(ModelCommands, SaveThenOpenModelIsEditable) {
   Document d;
   newFishDocument(d);

@@ -1,5 +1,5 @@
 fish_add_gtest(geom_tests
-  SOURCES contour_test.cpp strokes_test.cpp
+  SOURCES contour_test.cpp strokes_test.cpp texture_fill_test.cpp
   LIBS fish_geom
   LABELS unit)
 

@@ -11,6 +11,7 @@
 #include "blend_test_util.h"
 #include "support/test_support.h"
 #include "geom/blend.h"
+#include "geom/body_surface.h"
 #include "geom/error.h"
 #include "geom/mesh.h"
 #include "geom/model_builder.h"
@@ -248,7 +249,7 @@ TEST(BodyOutlineTest, BasisMatchesFullBlendAndMesh) {
   for (int k = 0; k < kCanonSections; ++k) {
     double lo = 1e9, hi = -1e9;
     for (int j = 0; j < kCanonSectionSamples; ++j) {
-      const glm::vec3 p = mesh.positions[1 + k * kCanonSectionSamples + j];
+      const glm::vec3 p = mesh.positions[bodyRingVertex(kBodyCapRings + k, j, kCanonSectionSamples)];
       const glm::dvec2 photo = worldToPhoto(m, glm::dvec3(p));
       const double y = glm::dot(photo - ax.tail, ax.normalUp()) / L;
       lo = std::min(lo, y);

@@ -4,6 +4,7 @@
 #include <limits>
 #include <numbers>
 
+#include "geom/body_surface.h"
 #include "geom/error.h"
 #include "geom/mesh.h"
 #include "geom/model_builder.h"
@@ -41,7 +42,7 @@ void expectNormalsOutward(const FishModel& model, const MeshData& m) {
   int bad = 0;
   for (std::size_t k = 0; k < model.sections.size(); ++k)
     for (int j = 0; j < S; ++j) {
-      const std::size_t v = 1 + k * S + j;
+      const std::size_t v = bodyRingVertex(kBodyCapRings + static_cast<int>(k), j, S);
       const glm::dvec3 c = photoToWorld(model, model.sections[k].center, 0.0);
       if (glm::dot(glm::dvec3(m.positions[v]) - c, glm::dvec3(m.normals[v])) <= 0.0) ++bad;
     }
@@ -108,25 +109,204 @@ TEST(BodyLoft, EllipsoidVolumeWithinOnePercent) {
   }
 }
 
+// The ends close the way the outline does: on an ellipsoid every vertex normal, the cap rings' and the apexes'
+// included, is within a few degrees of the analytic one (a cone point at the snout would be tens of degrees off).
+TEST(BodyLoft, EndsCloseRoundWithoutAConePoint) {
+  const double A = 200, B = 60, C = 0.5 * B;
+  const Project p = test::ellipseProject(480, 180, 240.2, 90.4, A, B);
+  const FishModel model = buildModel(p, ModelParams{});
+  const MeshData mesh = bodyMesh(model);
+  expectClosedOutward(mesh);
+  const glm::dvec3 centre = photoToWorld(model, {240.2, 90.4});
+  double worst = 0.0, worstApex = 0.0;
+  for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
+    const glm::dvec3 q = glm::dvec3(mesh.positions[i]) - centre;
+    const glm::dvec3 g = glm::normalize(glm::dvec3(q.x / (A * A), q.y / (B * B), q.z / (C * C)));
+    const double angle = std::acos(std::clamp(glm::dot(g, glm::dvec3(mesh.normals[i])), -1.0, 1.0)) * 180 / kPi;
+    worst = std::max(worst, angle);
+    if (i == 0 || i + 1 == mesh.positions.size()) worstApex = std::max(worstApex, angle);
+  }
+  std::printf("ellipsoid normals: worst %.2f deg, apexes %.2f deg\n", worst, worstApex);
+  EXPECT_LT(worst, 12.0);
+  EXPECT_LT(worstApex, 5.0);
+}
+
+// The paper's sections keep b = a / 2; the natural profile is thinner towards the tail and the paper's at the head.
+TEST(BodyLoft, DepthProfiles) {
+  const Project p = test::ellipseProject(480, 180, 240.2, 90.4, 200, 60);
+  ModelParams paper, natural;
+  natural.depthProfile = DepthProfile::Natural;
+  const FishModel a = buildModel(p, paper), b = buildModel(p, natural);
+  ASSERT_EQ(a.sections.size(), b.sections.size());
+  for (std::size_t k = 0; k < a.sections.size(); ++k) {
+    EXPECT_DOUBLE_EQ(a.sections[k].b, 0.5 * a.sections[k].a);
+    EXPECT_NEAR(b.sections[k].b, 0.5 * naturalDepthFactor(b.sections[k].s) * b.sections[k].a, 1e-9);
+  }
+  EXPECT_NEAR(naturalDepthFactor(0.0), 0.45, 1e-12);
+  EXPECT_NEAR(naturalDepthFactor(0.6), 1.0, 1e-12);
+  EXPECT_NEAR(naturalDepthFactor(1.0), 1.0, 1e-12);
+  for (double s = 0.0; s < 1.0; s += 0.05) EXPECT_LE(naturalDepthFactor(s), naturalDepthFactor(s + 0.05) + 1e-12);
+  const double va = meshVolume(bodyMesh(a)), vb = meshVolume(bodyMesh(b));
+  EXPECT_LT(vb, 0.95 * va);
+  EXPECT_GT(vb, 0.6 * va);
+  ModelParams bad;
+  bad.depthProfile = static_cast<DepthProfile>(7);
+  EXPECT_EQ(codeOf([&] { checkParams(bad); }), ExitCode::Usage);
+  EXPECT_EQ(parseDepthProfile("natural"), DepthProfile::Natural);
+  EXPECT_EQ(parseDepthProfile(depthProfileName(DepthProfile::Paper)), DepthProfile::Paper);
+  EXPECT_FALSE(parseDepthProfile("Natural"));
+}
+
+// With a caudal fin, the body narrows in depth towards the tail so that it meets the fin's root without a step.
+TEST(BodyLoft, TailTapersIntoTheCaudalFin) {
+  Project p;
+  const double cx = 250, cy = 150, A = 180, B = 60, cut = 110;  // the body ends in a straight cut at x = cut
+  auto body = [=](double x, double y) {
+    const double u = (x - cx) / A, v = (y - cy) / B;
+    return x >= cut && u * u + v * v <= 1.0;
+  };
+  const double hCut = B * std::sqrt(1 - std::pow((cut - cx) / A, 2));
+  auto caudal = [=](double x, double y) {  // a fan from the cut backwards
+    if (x >= cut || x < cut - 60) return false;
+    const double spread = hCut + (cut - x) * 0.8;
+    return std::abs(y - cy) <= spread;
+  };
+  test::setPart(p, Part::Body, test::maskOf(500, 300, body));
+  test::setPart(p, Part::Caudal, test::maskOf(500, 300, caudal));
+  const FishModel m = buildModel(p, ModelParams{});
+  ASSERT_EQ(m.fins.size(), 1u);
+  ASSERT_TRUE(m.axis.headRight);
+  const MeshData mesh = bodyMesh(m);
+  expectClosedOutward(mesh);
+  const double L = m.axis.length(), T = kDefaultFinThicknessPercent / 100 * L;
+  // Largest depth of the rings at the tail end and in the middle.
+  const int S = m.params.sectionSamples;
+  auto ringDepth = [&](int r) {
+    double z = 0;
+    for (int j = 0; j < S; ++j) z = std::max(z, double(mesh.positions[bodyRingVertex(r, j, S)].z));
+    return z;
+  };
+  EXPECT_LE(ringDepth(0), 0.5 * T * 1.1);  // the first cap ring: the fin's half-thickness
+  const int midRing = kBodyCapRings + static_cast<int>(m.sections.size()) / 2;
+  // Untouched beyond the taper (the ring's samples reach the section's b within the spline's 0.06 %).
+  EXPECT_NEAR(ringDepth(midRing), m.sections[m.sections.size() / 2].b, 2e-3 * m.sections[m.sections.size() / 2].b);
+  // Monotone towards the tail over the taper.
+  for (int r = 1; r < kBodyCapRings + 8; ++r) EXPECT_LE(ringDepth(r - 1), ringDepth(r) + 1e-6) << r;
+  // The caudal fin's root lies on the body and is about as thick as the body's end.
+  const std::vector<FinMesh> fins = finMeshes(m);
+  ASSERT_EQ(fins.size(), 1u);
+  EXPECT_LE(maxFinRootGap(mesh, fins), 0.005 * L);
+  double finZ = 0;
+  for (const glm::vec3 q : fins[0].mesh.positions) finZ = std::max(finZ, double(q.z));
+  EXPECT_NEAR(finZ, 0.5 * T, 0.15 * T);
+  // Without the caudal fin the tail is not tapered.
+  FishModel bare = m;
+  bare.fins.clear();
+  const MeshData bareMesh = bodyMesh(bare);
+  double z0 = 0;
+  for (int j = 0; j < S; ++j) z0 = std::max(z0, double(bareMesh.positions[bodyRingVertex(kBodyCapRings, j, S)].z));
+  EXPECT_NEAR(z0, m.sections[0].b, 2e-3 * m.sections[0].b);
+}
+
+// Eyes: a lens on each flank, bulging out of the body, textured from the body texture at the eye.
+TEST(Eyes, LensOnBothFlanks) {
+  const Project p = test::ellipseProject(400, 200, 200, 100, 150, 50);
+  FishModel m = buildModel(p, ModelParams{});
+  EXPECT_TRUE(eyeMeshes(m).empty());  // none found yet
+  m.eye = EyeModel{{310, 95}, 8};
+  const std::vector<MeshData> eyes = eyeMeshes(m);
+  ASSERT_EQ(eyes.size(), 2u);
+  const BodySurface surface(m);
+  const double surfaceZ = surface.depthAt({310, 95}).z;
+  for (std::size_t e = 0; e < 2; ++e) {
+    const MeshData& eye = eyes[e];
+    expectClosedOutward(eye);
+    EXPECT_EQ(coincidentFaceCount(eye), 0u);
+    const double sign = e == 0 ? 1.0 : -1.0;
+    double top = -1e9;
+    for (std::size_t i = 0; i < eye.positions.size(); ++i) {
+      top = std::max(top, sign * eye.positions[i].z);
+      const glm::dvec2 ph = glm::dvec2(eye.uvs[i]) * glm::dvec2(m.photoWidth, m.photoHeight) - 0.5;
+      EXPECT_LE(glm::length(ph - glm::dvec2(310, 95)), 8.0 + 1e-3);
+    }
+    EXPECT_NEAR(top, surfaceZ + 0.3 * 8, 0.4);  // about 0.3 radius out of the surface
+  }
+  m.params.eyes = false;
+  EXPECT_TRUE(eyeMeshes(m).empty());
+  m.params.eyes = true;
+  m.eye->radius = 0;
+  EXPECT_EQ(codeOf([&] { checkModel(m); }), ExitCode::DataErr);
+}
+
+TEST(MeshQueries, DistanceAndCoincidentFaces) {
+  // A unit tetrahedron.
+  MeshData t;
+  t.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  t.indices = {0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3};
+  EXPECT_NEAR(distanceToMesh(t, {0.2, 0.2, -2}), 2.0, 1e-12);          // below the base face
+  EXPECT_NEAR(distanceToMesh(t, {-1, -1, 0}), std::sqrt(2.0), 1e-12);  // nearest the corner
+  EXPECT_NEAR(distanceToMesh(t, {1, 1, 1}), 2 / std::sqrt(3.0), 1e-9);  // above the slanted face
+  EXPECT_NEAR(distanceToMesh(t, {0.1, 0.1, 0.1}), 0.1, 1e-12);        // inside: to the nearest face
+  EXPECT_TRUE(std::isinf(distanceToMesh(MeshData{}, {0, 0, 0})));
+  EXPECT_EQ(coincidentFaceCount(t), 0u);
+  // A face and its flipped copy (the old flat fins' two layers) coincide, also through a duplicated vertex; a copy
+  // 1e-3 away does not.
+  MeshData d = t;
+  d.positions.push_back({1, 0, 0});
+  d.indices.insert(d.indices.end(), {0, 4, 2});
+  EXPECT_EQ(coincidentFaceCount(d), 1u);
+  MeshData e = t;
+  e.positions.push_back({1, 1e-3f, 0});
+  e.indices.insert(e.indices.end(), {0, 4, 2});
+  EXPECT_EQ(coincidentFaceCount(e), 0u);
+}
+
 TEST(BodyLoft, DefaultMeshIsClosedManifoldOutward) {
   const Project p = test::ellipseProject(400, 200, 200, 100, 150, 50);
   const FishModel model = buildModel(p, ModelParams{});
   const MeshData mesh = bodyMesh(model);
-  EXPECT_EQ(mesh.positions.size(), 40u * 32 + 2);
-  EXPECT_EQ(mesh.triangleCount(), 2u * 40 * 32);
+  const std::size_t rings = 40 + 2 * kBodyCapRings;
+  EXPECT_EQ(mesh.positions.size(), rings * 32 + 2);
+  EXPECT_EQ(mesh.triangleCount(), 2u * rings * 32);
   expectClosedOutward(mesh);
   expectNormalsOutward(model, mesh);
-  // Side view: the silhouette of the mesh is the outline; UVs are the photo positions.
-  for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
-    const glm::dvec2 photo = worldToPhoto(model, glm::dvec3(mesh.positions[i]));
-    const glm::dvec2 uv = photoToUV(model, photo);
-    EXPECT_NEAR(mesh.uvs[i].x, uv.x, 1e-5);
-    EXPECT_NEAR(mesh.uvs[i].y, uv.y, 1e-5);
+  EXPECT_EQ(coincidentFaceCount(mesh), 0u);
+  // UVs: each vertex samples the photo on its own axis-normal line, at its photo position on the flank (within
+  // kRidgeTextureAngle of the ridge no more) and at most 0.11 of the half-height further in near the back and belly.
+  const int S = 32;
+  const glm::dvec2 n = model.axis.normalUp();
+  for (int r = 0; r < static_cast<int>(rings); ++r) {
+    double lo = 1e9, hi = -1e9;
+    for (int j = 0; j < S; ++j) {
+      const double u = glm::dot(worldToPhoto(model, glm::dvec3(mesh.positions[bodyRingVertex(r, j, S)])), n);
+      lo = std::min(lo, u);
+      hi = std::max(hi, u);
+    }
+    const double mid = 0.5 * (lo + hi), half = 0.5 * (hi - lo);
+    for (int j = 0; j < S; ++j) {
+      const std::size_t v = bodyRingVertex(r, j, S);
+      const glm::dvec2 photo = worldToPhoto(model, glm::dvec3(mesh.positions[v]));
+      const glm::dvec2 tex = glm::dvec2(mesh.uvs[v]) * glm::dvec2(model.photoWidth, model.photoHeight) - 0.5;
+      EXPECT_NEAR(glm::dot(tex - photo, model.axis.direction()), 0.0, 1e-3);  // same axis position
+      const double c = (glm::dot(photo, n) - mid) / half, ct = (glm::dot(tex, n) - mid) / half;
+      if (std::abs(c) <= std::cos(kRidgeTextureAngle)) {
+        EXPECT_NEAR(ct, c, 1e-4) << r << " " << j;
+      } else {
+        EXPECT_LE(std::abs(ct), std::abs(c) + 1e-4) << r << " " << j;
+        EXPECT_GE(std::abs(ct), std::abs(c) - 0.11) << r << " " << j;
+      }
+    }
+    // The first sample off the ridge is spread over at least 4 times the photo distance the projection gives it
+    // (the stretch along the back): 1 - cos(360 / S) of the half-height.
+    const double c1 = (glm::dot(worldToPhoto(model, glm::dvec3(mesh.positions[bodyRingVertex(r, 1, S)])), n) - mid) /
+                      half;
+    const glm::dvec2 t1 =
+        glm::dvec2(mesh.uvs[bodyRingVertex(r, 1, S)]) * glm::dvec2(model.photoWidth, model.photoHeight) - 0.5;
+    EXPECT_GE(1.0 - (glm::dot(t1, n) - mid) / half, 4.0 * (1.0 - c1)) << r;
   }
   // The two flanks share texture coordinates: (u, v) and (u, -v) map to the same photo point.
-  const int S = 32;
   for (int j = 1; j < S / 2; ++j) {
-    const std::size_t a = 1 + 10 * S + j, b = 1 + 10 * S + (S - j);
+    const std::size_t a = bodyRingVertex(10, j, S), b = bodyRingVertex(10, S - j, S);
     EXPECT_NEAR(mesh.uvs[a].x, mesh.uvs[b].x, 1e-4);
     EXPECT_NEAR(mesh.uvs[a].y, mesh.uvs[b].y, 1e-4);
     EXPECT_NEAR(mesh.positions[a].z, -mesh.positions[b].z, 1e-3);
@@ -147,7 +327,7 @@ TEST(BodyLoft, IncrementalMatchesFullBuild) {
   model.params.sections = 12;
   rebuildSections(model);
   const MeshData& k12 = loft.build(model);
-  EXPECT_EQ(k12.positions.size(), 12u * 32 + 2);
+  EXPECT_EQ(k12.positions.size(), (12u + 2 * kBodyCapRings) * 32 + 2);
   expectClosedOutward(k12);
 }
 
@@ -269,34 +449,91 @@ TEST(Fins, BaseLineDepthAndMeshes) {
   }
   const std::vector<FinMesh> meshes = finMeshes(m);
   ASSERT_EQ(meshes.size(), 5u);  // dorsal, pelvic + twin, pectoral + twin
+  const MeshData body = bodyMesh(m);
+  const BodySurface surface(m);
+  const double L = m.axis.length();
   for (const FinMesh& fm : meshes) {
+    SCOPED_TRACE(std::string(partName(fm.kind)) + (fm.twin ? " twin" : ""));
     const FinModel& fin = m.fins[fm.fin];
     EXPECT_EQ(fm.kind, fin.kind);
+    // A thin closed solid, outward, without coincident faces (no front and back copy at one place).
+    EXPECT_TRUE(isClosedTwoManifold(fm.mesh));
+    EXPECT_TRUE(isOutwardOriented(fm.mesh));
+    EXPECT_EQ(eulerCharacteristic(fm.mesh), 2);
+    EXPECT_EQ(coincidentFaceCount(fm.mesh), 0u);
+    for (const glm::vec3 n : fm.mesh.normals) EXPECT_NEAR(glm::length(n), 1.0f, 1e-4f);
+    // Every UV is the photo position of a point inside the fin's outline (both sides show the photo's fin).
     const std::vector<glm::dvec2> poly = finPolygon(fin);
-    const std::size_t P = poly.size();
-    ASSERT_EQ(fm.mesh.positions.size(), 2 * P);
-    // Front and back: same positions, opposite normals, opposite windings; one flat plane at +-depth.
-    const double z = (fm.twin ? -1 : 1) * fin.depth * m.params.depthScale;
-    for (std::size_t i = 0; i < P; ++i) {
-      EXPECT_EQ(fm.mesh.positions[i], fm.mesh.positions[P + i]);
-      EXPECT_NEAR(fm.mesh.positions[i].z, z, 1e-3);
-      EXPECT_EQ(fm.mesh.normals[i], -fm.mesh.normals[P + i]);
-      const glm::dvec2 uv = photoToUV(m, poly[i]);
-      EXPECT_NEAR(fm.mesh.uvs[i].x, uv.x, 1e-6);
+    const double polyArea = std::abs(polygonArea(poly));
+    // The root lies on the body surface: within 0.5 % of the body length of the body mesh.
+    ASSERT_GE(fm.root.size(), 2u);
+    for (const glm::vec3 r : fm.root) EXPECT_LE(distanceToMesh(body, glm::dvec3(r)), 0.005 * L);
+    // Thickness: the dorsal fin lies in z = 0: its solid spans about the root thickness in z, and its rim
+    // (outline points far from the root) is thin.
+    const double T = fin.settings.thicknessPercent / 100.0 * L;
+    if (fm.kind == Part::Dorsal) {
+      double zmin = 1e9, zmax = -1e9;
+      for (const glm::vec3 q : fm.mesh.positions) {
+        zmin = std::min(zmin, double(q.z));
+        zmax = std::max(zmax, double(q.z));
+      }
+      EXPECT_NEAR(zmax - zmin, T, 0.1 * T);
+      EXPECT_NEAR(zmax, -zmin, 0.05 * T);
+      // Seen from the side it covers the outline polygon's area, no more (front faces' projected area).
+      double front = 0.0;
+      for (std::size_t t = 0; t < fm.mesh.indices.size(); t += 3) {
+        const glm::dvec3 a = fm.mesh.positions[fm.mesh.indices[t]], b = fm.mesh.positions[fm.mesh.indices[t + 1]],
+                         c = fm.mesh.positions[fm.mesh.indices[t + 2]];
+        const double z = 0.5 * glm::cross(b - a, c - a).z;
+        if (z > 0) front += z;
+      }
+      EXPECT_NEAR(front, polyArea, 0.03 * polyArea);
+      int rimChecked = 0;
+      for (const glm::vec3 q : fm.mesh.positions) {
+        const glm::dvec2 ph = worldToPhoto(m, glm::dvec3(q));
+        double dOutline = 1e9;
+        for (std::size_t i = 0; i < poly.size(); ++i) {
+          const glm::dvec2 a = poly[i], b = poly[(i + 1) % poly.size()];
+          const double t = std::clamp(glm::dot(ph - a, b - a) / glm::dot(b - a, b - a), 0.0, 1.0);
+          dOutline = std::min(dOutline, glm::length(ph - (a + t * (b - a))));
+        }
+        if (dOutline < 0.05 && distanceToMesh(body, glm::dvec3(q)) > 20.0) {
+          EXPECT_LT(std::abs(q.z), 0.02 * T);
+          ++rimChecked;
+        }
+      }
+      EXPECT_GT(rimChecked, 10);
     }
-    // Front triangles face their normal; the mesh's area is twice the polygon's.
-    const std::size_t T = fm.mesh.triangleCount() / 2;
-    for (std::size_t t = 0; t < 2 * T; ++t) {
-      const glm::vec3 a = fm.mesh.positions[fm.mesh.indices[3 * t]], b = fm.mesh.positions[fm.mesh.indices[3 * t + 1]],
-                      c = fm.mesh.positions[fm.mesh.indices[3 * t + 2]];
-      const glm::vec3 g = glm::cross(b - a, c - a);
-      const glm::vec3 n = fm.mesh.normals[fm.mesh.indices[3 * t]];
-      if (glm::length(g) > 1e-3f) {
-        EXPECT_GT(glm::dot(g, n), 0.0f);
+    // A paired fin lies on the flank: its front side is nowhere inside the body, except where it meets the body at
+    // the root (by at most half its thickness); the twin mirrors it.
+    if (fin.paired) {
+      const double sign = fm.twin ? -1.0 : 1.0;
+      int checked = 0;
+      for (std::size_t i = 0; i < fm.mesh.positions.size(); ++i) {
+        const glm::dvec3 q = fm.mesh.positions[i];
+        if (sign * fm.mesh.normals[i].z <= 0.5f) continue;
+        const double depth = surface.depthAt(worldToPhoto(m, glm::dvec3(q.x, q.y, 0.0))).z;
+        double toRoot = 1e9;
+        for (const glm::vec3 r : fm.root) toRoot = std::min(toRoot, glm::length(q - glm::dvec3(r)));
+        EXPECT_GE(sign * q.z, depth - (toRoot < 3 * T ? 0.5 * T : 1e-3)) << toRoot;
+        checked += depth > 0 && toRoot >= 3 * T;
+      }
+      if (fm.kind == Part::Pectoral) {
+        EXPECT_GT(checked, 0);  // it lies on the flank; the pelvic hangs below
       }
     }
-    EXPECT_NEAR(meshArea(fm.mesh), 2 * std::abs(polygonArea(poly)), 1e-3 * std::abs(polygonArea(poly)));
   }
+  for (std::size_t k = 0; k + 1 < meshes.size(); ++k)
+    if (meshes[k + 1].twin) {
+      ASSERT_EQ(meshes[k].mesh.positions.size(), meshes[k + 1].mesh.positions.size());
+      for (std::size_t i = 0; i < meshes[k].mesh.positions.size(); ++i) {
+        const glm::vec3 a = meshes[k].mesh.positions[i], b = meshes[k + 1].mesh.positions[i];
+        EXPECT_EQ(a.x, b.x);
+        EXPECT_EQ(a.z, -b.z);
+      }
+    }
+  std::printf("fin root gap %.4f px (%.4f %% of the body length)\n", maxFinRootGap(body, meshes),
+              100 * maxFinRootGap(body, meshes) / L);
 }
 
 TEST(Fins, TriangulationTilesThePolygon) {
@@ -371,47 +608,74 @@ TEST(Fins, SplinePointsPerFinKind) {
   }
 }
 
-TEST(Fins, SettingsMoveTheFin) {
+// The sliders move the fin rigidly away from its root; the root follows the body surface wherever it goes.
+TEST(Fins, SettingsMoveTheFinAndKeepTheRootOnTheBody) {
   ModelParams params;
   params.headRight = true;
   FishModel m = buildModel(fishWithFins(), params);
+  const MeshData body = bodyMesh(m);
+  const double L = m.axis.length();
   std::size_t dorsal = 0;
   while (m.fins[dorsal].kind != Part::Dorsal) ++dorsal;
   auto meshOf = [&](const FishModel& mm) {
     for (const FinMesh& f : finMeshes(mm))
-      if (f.fin == static_cast<int>(dorsal)) return f.mesh;
-    return MeshData{};
+      if (f.fin == static_cast<int>(dorsal)) return f;
+    return FinMesh{};
   };
-  const MeshData flat = meshOf(m);
-  const std::size_t P = flat.positions.size() / 2;
-  // Along + up: a pure translation (world y is up).
+  const FinMesh flat = meshOf(m);
+  const std::size_t V = flat.mesh.positions.size();
+  // Vertices far from the root (the root's snap onto the body has faded out there).
+  std::vector<std::size_t> far;
+  double reach = 0;
+  for (const glm::vec3 q : flat.mesh.positions) reach = std::max(reach, distanceToMesh(body, glm::dvec3(q)));
+  for (std::size_t i = 0; i < V; ++i)
+    if (distanceToMesh(body, glm::dvec3(flat.mesh.positions[i])) > 0.6 * reach) far.push_back(i);
+  ASSERT_GT(far.size(), 5u);
+  // Along + up: a translation of the free part (world y is up); the root stays on the body.
   FishModel moved = m;
   moved.fins[dorsal].settings.along = 10;
   moved.fins[dorsal].settings.up = 5;
-  const MeshData mv = meshOf(moved);
-  for (std::size_t i = 0; i < P; ++i) {
-    EXPECT_NEAR(mv.positions[i].x - flat.positions[i].x, 10.0, 1e-3);
-    EXPECT_NEAR(mv.positions[i].y - flat.positions[i].y, 5.0, 1e-3);
+  const FinMesh mv = meshOf(moved);
+  ASSERT_EQ(mv.mesh.positions.size(), V);
+  for (std::size_t i : far) {
+    EXPECT_NEAR(mv.mesh.positions[i].x - flat.mesh.positions[i].x, 10.0, 1e-3);
+    EXPECT_NEAR(mv.mesh.positions[i].y - flat.mesh.positions[i].y, 5.0, 1e-3);
   }
+  for (const glm::vec3 r : mv.root) EXPECT_LE(distanceToMesh(body, glm::dvec3(r)), 0.005 * L);
   // Tilt: rotation about the base midpoint, counter-clockwise in the side view.
   FishModel tilted = m;
-  tilted.fins[dorsal].settings.tiltDegrees = 90;
-  const MeshData tl = meshOf(tilted);
+  tilted.fins[dorsal].settings.tiltDegrees = 30;
+  const FinMesh tl = meshOf(tilted);
   const glm::dvec3 mid = photoToWorld(m, 0.5 * (m.fins[dorsal].baseA + m.fins[dorsal].baseB));
-  for (std::size_t i = 0; i < P; ++i) {
-    const glm::dvec3 r0 = glm::dvec3(flat.positions[i]) - mid, r1 = glm::dvec3(tl.positions[i]) - mid;
-    EXPECT_NEAR(r1.x, -r0.y, 1e-3);
-    EXPECT_NEAR(r1.y, r0.x, 1e-3);
+  const double c = std::cos(kPi / 6), s = std::sin(kPi / 6);
+  for (std::size_t i : far) {
+    const glm::dvec3 r0 = glm::dvec3(flat.mesh.positions[i]) - mid, r1 = glm::dvec3(tl.mesh.positions[i]) - mid;
+    EXPECT_NEAR(r1.x, c * r0.x - s * r0.y, 1e-3);
+    EXPECT_NEAR(r1.y, s * r0.x + c * r0.y, 1e-3);
   }
-  // Opening: the free part lifts towards +z (the tip above the base goes to +z at 90 degrees); distances to the
-  // base line are kept.
+  for (const glm::vec3 r : tl.root) EXPECT_LE(distanceToMesh(body, glm::dvec3(r)), 0.005 * L);
+  // Opening: the free part lifts towards +z; the root stays on the ridge.
   FishModel open = m;
   open.fins[dorsal].settings.openingDegrees = 90;
-  const MeshData op = meshOf(open);
+  const FinMesh op = meshOf(open);
   double maxZ = 0;
-  for (std::size_t i = 0; i < P; ++i) maxZ = std::max(maxZ, static_cast<double>(op.positions[i].z));
+  for (const glm::vec3 q : op.mesh.positions) maxZ = std::max(maxZ, static_cast<double>(q.z));
   EXPECT_GT(maxZ, 40.0);
-  EXPECT_NEAR(op.normals[0].z, 0.0f, 1e-5f);
+  for (const glm::vec3 r : op.root) EXPECT_LE(distanceToMesh(body, glm::dvec3(r)), 0.005 * L);
+  EXPECT_TRUE(isOutwardOriented(op.mesh));
+  // Thickness: twice the setting, twice as thick.
+  FishModel thick = m;
+  thick.fins[dorsal].settings.thicknessPercent = 2 * kDefaultFinThicknessPercent;
+  const FinMesh th = meshOf(thick);
+  auto span = [](const MeshData& md) {
+    double lo = 1e9, hi = -1e9;
+    for (const glm::vec3 q : md.positions) {
+      lo = std::min(lo, double(q.z));
+      hi = std::max(hi, double(q.z));
+    }
+    return hi - lo;
+  };
+  EXPECT_NEAR(span(th.mesh), 2 * span(flat.mesh), 1e-3 * span(flat.mesh));
   // Paired twin mirrors the opening.
   std::size_t pelvic = 0;
   while (m.fins[pelvic].kind != Part::Pelvic) ++pelvic;

@@ -1,9 +1,10 @@
 // Runs the Khronos glTF validator (npm package gltf-validator, pinned in package.json next to this script) on each
 // file named on the command line and prints a summary of its report: the issue counts and one line per issue.
-// Exit status: 0 when no file has errors (warnings, infos and hints are printed but allowed), 1 when any file has
-// errors or cannot be read, 2 when the validator itself is not installed (run `npm ci --prefix tests/io`).
+// Exit status: 0 when no file has errors (warnings, infos and hints are printed but allowed; with --no-warnings a
+// warning fails too), 1 when any file has errors (or warnings) or cannot be read, 2 when the validator itself is not
+// installed (run `npm ci --prefix tests/io`).
 //
-//   node tests/io/gltf_validate.mjs MODEL.glb [MORE.glb ...]
+//   node tests/io/gltf_validate.mjs [--no-warnings] MODEL.glb [MORE.glb ...]
 import { readFile } from 'node:fs/promises';
 import { createRequire } from 'node:module';
 
@@ -17,9 +18,10 @@ try {
   process.exit(2);
 }
 
-const files = process.argv.slice(2);
+const noWarnings = process.argv.includes('--no-warnings');
+const files = process.argv.slice(2).filter((a) => a !== '--no-warnings');
 if (files.length === 0) {
-  console.error('usage: node gltf_validate.mjs FILE.glb [FILE.glb ...]');
+  console.error('usage: node gltf_validate.mjs [--no-warnings] FILE.glb [FILE.glb ...]');
   process.exit(2);
 }
 
@@ -49,6 +51,6 @@ for (const file of files) {
   for (const m of s.messages) {
     console.log(`  ${severityNames[m.severity] ?? m.severity} ${m.code} at ${m.pointer ?? '-'}: ${m.message}`);
   }
-  if (s.numErrors > 0) failed = true;
+  if (s.numErrors > 0 || (noWarnings && s.numWarnings > 0)) failed = true;
 }
 process.exit(failed ? 1 : 0);

@@ -113,6 +113,58 @@ TEST(ModelFile, SaveLoadSaveIsByteIdentical) {
   EXPECT_TRUE(a == builtGlb());  // saveModel computes the same meshes as encodeModelGlb's callers
 }
 
+// Fin thickness, the depth profile, the eyes switch and the eye itself: saved only when not the default (older
+// files keep their bytes), round-trip exactly; a file without them (from before they existed) loads with the
+// defaults. The eye gets a mesh per side ("eye", "eye_twin") with the body's material.
+TEST(ModelFile, LookFieldsRoundTripAndDefaultWhenMissing) {
+  ScratchDir dir;
+  FishModel m = builtModel();
+  m.fins[0].settings.thicknessPercent = 2.5;
+  m.params.depthProfile = DepthProfile::Natural;
+  rebuildSections(m);
+  m.eye = EyeModel{{120.25, 37.5}, 4.5};
+  saveModel(m, dir / "look.glb");
+  const FishModel back = loadModel(dir / "look.glb");
+  EXPECT_EQ(back.fins[0].settings.thicknessPercent, 2.5);
+  EXPECT_EQ(back.params.depthProfile, DepthProfile::Natural);
+  ASSERT_TRUE(back.eye);
+  EXPECT_EQ(*back.eye, *m.eye);
+  EXPECT_TRUE(back == m);
+  saveModel(back, dir / "again.glb");
+  EXPECT_TRUE(readText(dir / "look.glb") == readText(dir / "again.glb"));
+  const Glb g = splitGlb(readText(dir / "look.glb"));
+  int eyeNodes = 0, bodyMesh = -1;
+  for (const json& n : g.doc["nodes"])
+    if (n.value("name", "") == "body") bodyMesh = n["mesh"];
+  for (const json& n : g.doc["nodes"]) {
+    const std::string name = n.value("name", "");
+    if (name != "eye" && name != "eye_twin") continue;
+    ++eyeNodes;
+    EXPECT_EQ(g.doc["meshes"][n["mesh"].get<int>()]["primitives"][0]["material"],
+              g.doc["meshes"][bodyMesh]["primitives"][0]["material"]);
+  }
+  EXPECT_EQ(eyeNodes, 2);
+  // Eyes off: kept in the file, no eye meshes.
+  m.params.eyes = false;
+  saveModel(m, dir / "off.glb");
+  const FishModel off = loadModel(dir / "off.glb");
+  EXPECT_FALSE(off.params.eyes);
+  EXPECT_TRUE(off.eye);
+  EXPECT_EQ(readText(dir / "off.glb").find("\"eye_twin\""), std::string::npos);
+  // The defaults are not written at all.
+  const std::string plain = builtGlb();
+  for (const char* key : {"thickness_percent", "depth_profile", "\"eyes\"", "\"eye\""})
+    EXPECT_EQ(plain.find(key), std::string::npos) << key;
+  // Bad values are refused with the field named.
+  expectBroken(withJson([](json& d) { fishmodel(d)["fins"][0]["settings"]["thickness_percent"] = 50; }),
+               "fins[0].settings.thickness_percent must be in 0.1..10");
+  expectBroken(withJson([](json& d) { fishmodel(d)["params"]["depth_profile"] = "flat"; }),
+               "params.depth_profile must be \"paper\" or \"natural\"");
+  expectBroken(withJson([](json& d) { fishmodel(d)["eye"] = {{"center", {10, 10}}, {"radius", 0}}; }),
+               "eye.radius must be in (0,");
+  expectBroken(withJson([](json& d) { fishmodel(d)["eye"] = {{"center", {10, 10}}}; }), "eye.radius");
+}
+
 // Per-kind fin spline N is saved only when set (older files keep their bytes) and round-trips exactly.
 TEST(ModelFile, FinKindSplinePointsRoundTrip) {
   ScratchDir dir;
@@ -183,7 +235,7 @@ TEST(ModelFile, LayoutForViewers) {
       EXPECT_FALSE(mat.value("doubleSided", false));
     } else {
       EXPECT_EQ(mat["alphaMode"], "MASK");
-      EXPECT_TRUE(mat["doubleSided"].get<bool>());
+      EXPECT_FALSE(mat.value("doubleSided", false));  // fins are closed solids now
     }
   }
   EXPECT_LE((hi - lo) * scale, 1.0 + 1e-9);  // the largest extent is 1 m; x is the fish's length here

@@ -10,6 +10,7 @@
 #include <tiny_gltf.h>
 
 #include "../geom/blend_test_util.h"
+#include "geom/body_surface.h"
 #include "geom/error.h"
 #include "geom/model_builder.h"
 #include "io/model_file.h"
@@ -73,9 +74,9 @@ TEST(MorphExportTest, OneMeshWithATargetPerModel) {
   const tinygltf::Value& tn = mesh.extras.Get("targetNames");
   ASSERT_EQ(tn.ArrayLen(), 3u);
   for (int i = 0; i < 3; ++i) EXPECT_EQ(tn.Get(i).Get<std::string>(), names[i]);
-  // Shared topology: K_c rings of S samples + 2 apexes.
+  // Shared topology: K_c section rings and 2 kBodyCapRings cap rings of S samples + 2 apexes.
   const std::vector<glm::vec3> base = readVec3(g, prim.attributes.at("POSITION"));
-  EXPECT_EQ(base.size(), static_cast<std::size_t>(kCanonSections * kCanonSectionSamples + 2));
+  EXPECT_EQ(base.size(), static_cast<std::size_t>((kCanonSections + 2 * kBodyCapRings) * kCanonSectionSamples + 2));
   EXPECT_EQ(g.images.size(), 1u);
   // base + delta_i = model i's own body mesh in the blend's frame.
   const CanonicalModel blended = blend(models, w);

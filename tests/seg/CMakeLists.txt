@@ -1,5 +1,5 @@
 fish_add_gtest(seg_tests
-  SOURCES image_io_test.cpp grabcut_test.cpp dataset_test.cpp
+  SOURCES image_io_test.cpp grabcut_test.cpp dataset_test.cpp eye_detect_test.cpp
   LIBS fish_seg fish_geom
   LABELS seg)
 
