@@ -99,58 +99,59 @@ BodyRings loftRings(const FishModel& m) {
     ac[i] = glm::dot(dense[i] - ax.tail, n);
   }
 
-  std::vector<glm::dvec2> uv;
+  // Each section's curve sampled once: S points, their u extent and largest |v|.
+  struct Sampled {
+    std::vector<glm::dvec2> uv;
+    double uMin, uMax, vMax;
+    double mid() const { return 0.5 * (uMin + uMax); }
+    double half() const { return 0.5 * (uMax - uMin); }
+  };
+  std::vector<Sampled> sampled(static_cast<std::size_t>(K));
+  for (int k = 0; k < K; ++k) {
+    Sampled& sm = sampled[static_cast<std::size_t>(k)];
+    m.sections[static_cast<std::size_t>(k)].shape.sampleInto(S, sm.uv);
+    sm.uMin = std::numeric_limits<double>::infinity();
+    sm.uMax = -sm.uMin;
+    sm.vMax = 0.0;
+    for (const glm::dvec2 q : sm.uv) {
+      sm.uMin = std::min(sm.uMin, q.x);
+      sm.uMax = std::max(sm.uMax, q.x);
+      sm.vMax = std::max(sm.vMax, std::abs(q.y));
+    }
+  }
+  // Distance of section k's centre (its u-extent's middle) from the axis line.
+  auto sectionCentre = [&](int k) {
+    return glm::dot(m.sections[static_cast<std::size_t>(k)].center - ax.tail, n) +
+           sampled[static_cast<std::size_t>(k)].mid();
+  };
   // A ring from section k's curve: u about `centreU` (across the axis line), scaled by `scale`, at axis position s.
   auto makeRing = [&](int k, double s, double centreU, double scale) {
-    m.sections[static_cast<std::size_t>(k)].shape.sampleInto(S, uv);
-    double sMin = std::numeric_limits<double>::infinity(), sMax = -sMin, vMax = 0.0;
-    for (const glm::dvec2 q : uv) {
-      sMin = std::min(sMin, q.x);
-      sMax = std::max(sMax, q.x);
-      vMax = std::max(vMax, std::abs(q.y));
-    }
-    const double mid = 0.5 * (sMin + sMax);
-    const double taper = tailTaperFactor(m, s, out.tailS, vMax * scale * depthScale);
+    const Sampled& sm = sampled[static_cast<std::size_t>(k)];
+    const double mid = sm.mid();
+    const double taper = tailTaperFactor(m, s, out.tailS, sm.vMax * scale * depthScale);
     LoftRing r;
     r.s = s;
     r.world.resize(static_cast<std::size_t>(S));
     r.photo.resize(r.world.size());
     r.texPhoto.resize(r.world.size());
     const glm::dvec2 onAxis = ax.tail + s * L * d;
-    const double half = 0.5 * (sMax - sMin) * scale;
-    for (int j = 0; j < S; ++j) {
-      const double u = centreU + (uv[static_cast<std::size_t>(j)].x - mid) * scale;
+    const double half = sm.half() * scale;
+    for (std::size_t j = 0; j < static_cast<std::size_t>(S); ++j) {
+      const double u = centreU + (sm.uv[j].x - mid) * scale;
       const glm::dvec2 p = onAxis + u * n;
-      r.photo[static_cast<std::size_t>(j)] = p;
-      r.world[static_cast<std::size_t>(j)] = photoToWorld(m, p, uv[static_cast<std::size_t>(j)].y * scale * depthScale * taper);
+      r.photo[j] = p;
+      r.world[j] = photoToWorld(m, p, sm.uv[j].y * scale * depthScale * taper);
       const double c = half > 0.0 ? (u - centreU) / half : 0.0;
-      r.texPhoto[static_cast<std::size_t>(j)] = onAxis + (centreU + ridgeTextureU(c) * half) * n;
+      r.texPhoto[j] = onAxis + (centreU + ridgeTextureU(c) * half) * n;
     }
     return r;
   };
-  // Section k's ring: its own centre (the section centre's distance from the axis line) and size.
-  auto sectionRing = [&](int k) {
-    const BodySection& sec = m.sections[static_cast<std::size_t>(k)];
-    m.sections[static_cast<std::size_t>(k)].shape.sampleInto(S, uv);
-    double sMin = std::numeric_limits<double>::infinity(), sMax = -sMin;
-    for (const glm::dvec2 q : uv) {
-      sMin = std::min(sMin, q.x);
-      sMax = std::max(sMax, q.x);
-    }
-    const double centreU = glm::dot(sec.center - ax.tail, n) + 0.5 * (sMin + sMax);
-    return makeRing(k, sec.s, centreU, 1.0);
-  };
+  // Section k's ring: its own centre and size.
+  auto sectionRing = [&](int k) { return makeRing(k, m.sections[static_cast<std::size_t>(k)].s, sectionCentre(k), 1.0); };
   // A cap ring at s from end section k: the outline's slice there gives its centre and size.
   auto capRing = [&](int k, double s, double apexS, glm::dvec2 apex) {
     const BodySection& sec = m.sections[static_cast<std::size_t>(k)];
-    sec.shape.sampleInto(S, uv);
-    double sMin = std::numeric_limits<double>::infinity(), sMax = -sMin;
-    for (const glm::dvec2 q : uv) {
-      sMin = std::min(sMin, q.x);
-      sMax = std::max(sMax, q.x);
-    }
-    const double secHalf = 0.5 * (sMax - sMin);
-    const double secCentre = glm::dot(sec.center - ax.tail, n) + 0.5 * (sMin + sMax);
+    const double secHalf = sampled[static_cast<std::size_t>(k)].half();
     double a = 0.0, b = 0.0, centreU = 0.0, half = 0.0;
     if (sliceAcross(al, ac, s * L, a, b)) {
       centreU = 0.5 * (a + b);
@@ -159,7 +160,7 @@ BodyRings loftRings(const FishModel& m) {
       // The slice misses the outline (cannot happen between a section and its apex; stay finite): linear.
       const double f = std::abs(sec.s - apexS) > 0.0 ? std::clamp((s - apexS) / (sec.s - apexS), 0.0, 1.0) : 0.0;
       const double apexU = glm::dot(apex - ax.tail, n);
-      centreU = apexU + f * (secCentre - apexU);
+      centreU = apexU + f * (sectionCentre(k) - apexU);
       half = f * secHalf;
     }
     const double scale = secHalf > 0.0 ? half / secHalf : 0.0;
@@ -210,6 +211,7 @@ BodySurface::BodySurface(const FishModel& m) {
   for (const LoftRing& lr : br.rings) m_outline.push_back(lr.photo.front());
   m_outline.push_back(br.snout);
   for (auto it = br.rings.rbegin(); it != br.rings.rend(); ++it) m_outline.push_back(it->photo[it->photo.size() / 2]);
+  m_outlineSign = polygonArea(m_outline) >= 0.0 ? 1.0 : -1.0;
 }
 
 double BodySurface::ringDepth(const Ring& r, double u, double inset, double& uUsed) const {
@@ -232,8 +234,10 @@ double BodySurface::ringDepth(const Ring& r, double u, double inset, double& uUs
 BodySurface::Depth BodySurface::depthAt(glm::dvec2 photo, double inset) const {
   Depth out;
   out.u = glm::dot(photo - m_tail, m_up);
-  if (m_rings.empty() || !(m_length > 0.0)) return out;
-  const double s = glm::dot(photo - m_tail, m_dir) / m_length;
+  const double s = m_length > 0.0 ? glm::dot(photo - m_tail, m_dir) / m_length : 0.0;
+  // Not a point (a fin moved by a non-finite setting): no surface there; the NaN goes on to the mesh, which the
+  // model file writer refuses.
+  if (m_rings.empty() || !std::isfinite(s) || !std::isfinite(out.u)) return out;
   double u0 = out.u, u1 = out.u;
   if (s <= m_rings.front().s) {
     const double z = ringDepth(m_rings.front(), out.u, inset, u0);
@@ -265,8 +269,8 @@ glm::dvec2 BodySurface::atU(glm::dvec2 photo, double u) const {
   return photo + (u - glm::dot(photo - m_tail, m_up)) * m_up;
 }
 
-glm::dvec2 BodySurface::closestOutlinePoint(glm::dvec2 p) const {
-  glm::dvec2 best = p;
+glm::dvec2 BodySurface::closestOutlinePoint(glm::dvec2 p, glm::dvec2* inward) const {
+  glm::dvec2 best = p, bestDir(0.0);
   double bestD = std::numeric_limits<double>::infinity();
   const std::size_t n = m_outline.size();
   for (std::size_t i = 0; i < n; ++i) {
@@ -279,7 +283,13 @@ glm::dvec2 BodySurface::closestOutlinePoint(glm::dvec2 p) const {
     if (dd < bestD) {
       bestD = dd;
       best = q;
+      bestDir = ab;
     }
+  }
+  if (inward) {
+    // Counter-clockwise (positive polygonArea): the inside is to the left of each segment, (-dy, dx).
+    const double len = glm::length(bestDir);
+    *inward = len > 0.0 ? m_outlineSign * glm::dvec2(-bestDir.y, bestDir.x) / len : glm::dvec2(0.0);
   }
   return best;
 }

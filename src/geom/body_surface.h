@@ -67,7 +67,8 @@ class BodySurface {
   };
   // Largest world z of the surface over photo point p: linear interpolation between the two rings nearest along
   // the axis, each giving the largest z of its polygon at p's u (to 0 at the apexes). With inset > 0, u is first
-  // clamped into each ring's u extent shrunk by inset times its half-extent at both ends.
+  // clamped into each ring's u extent shrunk by inset times its half-extent at both ends. A non-finite point gets
+  // z = 0.
   Depth depthAt(glm::dvec2 photo, double inset = 0.0) const;
 
   // The photo point with the same axis position as `photo` at signed distance u from the axis line.
@@ -76,8 +77,9 @@ class BodySurface {
   // The body mesh's own section by the plane z = 0, a closed polyline in the photo frame: tail apex, ring tops
   // (j = 0), snout apex, ring bottoms (j = S / 2) back to the tail (exact for sections symmetric in v).
   const std::vector<glm::dvec2>& outline() const { return m_outline; }
-  // Closest point of outline() to a photo point.
-  glm::dvec2 closestOutlinePoint(glm::dvec2 photo) const;
+  // Closest point of outline() to a photo point; `inward`, when given, gets the unit normal of that point's segment
+  // pointing into the outline.
+  glm::dvec2 closestOutlinePoint(glm::dvec2 photo, glm::dvec2* inward = nullptr) const;
 
   double axisLength() const { return m_length; }
 
@@ -93,6 +95,7 @@ class BodySurface {
   double m_length = 0.0, m_tailS = 0.0, m_snoutS = 1.0;
   std::vector<Ring> m_rings;
   std::vector<glm::dvec2> m_outline;
+  double m_outlineSign = 1.0;  // +1 when outline() is counter-clockwise in polygonArea's sense
 };
 
 // Extent [lo, hi] across the axis of a polygon's crossings with the normal line at `along`, for a polygon given by

@@ -18,7 +18,6 @@ namespace fish {
 namespace {
 
 constexpr double kDegToRad = std::numbers::pi / 180.0;
-constexpr double kPairedRootInset = 0.1;   // as pairedFinDepth: a paired root stays 10 % of the half-height inside
 constexpr double kRootFalloff = 0.35;      // the root snap fades out over this fraction of the fin's reach
 constexpr int kRefineRounds = 4;
 
@@ -159,26 +158,24 @@ void refineInPlane(FinOMesh& mesh, double h) {
       mesh.split(e, mid);
     }
   };
-  auto angleAt = [&](FinOMesh::HalfedgeHandle he) {  // angle opposite the halfedge, in its face
-    const glm::dvec2 a = xy(mesh.point(mesh.from_vertex_handle(he))), b = xy(mesh.point(mesh.to_vertex_handle(he)));
-    const glm::dvec2 c = xy(mesh.point(mesh.to_vertex_handle(mesh.next_halfedge_handle(he))));
-    const glm::dvec2 u = a - c, v = b - c;
-    return std::atan2(std::abs(cross2(u, v)), glm::dot(u, v));
-  };
   auto flipAll = [&] {
     for (int pass = 0; pass < 8; ++pass) {
       bool any = false;
       for (std::size_t i = 0; i < mesh.n_edges(); ++i) {
         const FinOMesh::EdgeHandle e(static_cast<int>(i));
-        if (mesh.is_boundary(e) || !mesh.is_flip_ok(e)) continue;
+        if (mesh.is_boundary(e)) continue;
         const FinOMesh::HalfedgeHandle h0 = mesh.halfedge_handle(e, 0), h1 = mesh.halfedge_handle(e, 1);
-        if (angleAt(h0) + angleAt(h1) <= std::numbers::pi + 1e-9) continue;
-        // The flipped pair must keep a positive area (a convex quad); Delaunay-violating edges have one, but check.
         const glm::dvec2 a = xy(mesh.point(mesh.from_vertex_handle(h0))), b = xy(mesh.point(mesh.to_vertex_handle(h0)));
         const glm::dvec2 c = xy(mesh.point(mesh.to_vertex_handle(mesh.next_halfedge_handle(h0))));
         const glm::dvec2 d = xy(mesh.point(mesh.to_vertex_handle(mesh.next_halfedge_handle(h1))));
+        // Delaunay: flip when d lies inside the circumcircle of the counter-clockwise face (a, b, c).
+        const glm::dvec2 ad = a - d, bd = b - d, cd = c - d;
+        const double incircle = glm::dot(ad, ad) * cross2(bd, cd) - glm::dot(bd, bd) * cross2(ad, cd) +
+                                glm::dot(cd, cd) * cross2(ad, bd);
+        if (incircle <= 1e-9 * glm::dot(ad, ad) * glm::dot(ad, ad)) continue;
+        // The flipped pair must keep a positive area (a convex quad); Delaunay-violating edges have one, but check.
         // Faces (a, b, c) and (b, a, d) become (c, a, d) and (d, b, c).
-        if (cross2(a - c, d - c) <= 0.0 || cross2(b - d, c - d) <= 0.0) continue;
+        if (cross2(a - c, d - c) <= 0.0 || cross2(b - d, c - d) <= 0.0 || !mesh.is_flip_ok(e)) continue;
         mesh.flip(e);
         any = true;
       }
@@ -227,10 +224,10 @@ void refineInPlane(FinOMesh& mesh, double h) {
 
 struct FinSolid {
   MeshData mesh;
-  std::vector<glm::vec3> root;  // mid-surface root points, world
+  std::vector<FinRootSection> root;
 };
 
-FinSolid buildFinSolid(const FishModel& model, const BodySurface& surface, const FinModel& fin) {
+FinSolid buildFinSolid(const FishModel& model, const BodySurface& surface, const MeshData& body, const FinModel& fin) {
   FinSolid out;
   const std::vector<glm::dvec2> poly = finPolygon(fin);
   const std::size_t P = poly.size();
@@ -299,10 +296,29 @@ FinSolid buildFinSolid(const FishModel& model, const BodySurface& surface, const
     const glm::dvec2 q = worldToPhoto(model, w);
     glm::dvec3 target;
     if (fin.paired) {
-      const BodySurface::Depth d = surface.depthAt(q, kPairedRootInset);
-      target = photoToWorld(model, surface.atU(q, d.u), d.z);
+      // Over the flank (the body at least the root thickness deep there): straight in depth onto the surface, so
+      // the side view keeps the fin where the photo has it. Elsewhere (a pelvic root along the belly's outline) the
+      // nearest point of the body, the least move that puts it on the flank.
+      const double z = surface.depthAt(q).z;
+      target = z >= T ? photoToWorld(model, q, z) : closestPointOnMesh(body, w);
     } else {
-      target = photoToWorld(model, surface.closestOutlinePoint(q), 0.0);
+      // On the ridge, sunk along the outline's inward normal just so far that the root's front and back edges
+      // (at +-half its thickness) touch the surface too (the ridge is curved, so at the outline itself they would
+      // stand a little off it), by at most half of that half-thickness (where the body is about as thin as the fin,
+      // as at the tapered tail, they cannot touch any deeper).
+      glm::dvec2 inward(0.0);
+      const glm::dvec2 onOutline = surface.closestOutlinePoint(q, &inward);
+      const double half = 0.5 * thick[arc[k]];
+      double lo = 0.0, hi = 0.5 * half;
+      if (half > 0.0 && surface.depthAt(onOutline + hi * inward).z >= half) {
+        for (int it = 0; it < 30; ++it) {
+          const double m = 0.5 * (lo + hi);
+          (surface.depthAt(onOutline + m * inward).z >= half ? hi : lo) = m;
+        }
+      } else {
+        hi = 0.0;
+      }
+      target = photoToWorld(model, onOutline + hi * inward, 0.0);
     }
     rootMove[k] = target - w;
   }
@@ -327,8 +343,8 @@ FinSolid buildFinSolid(const FishModel& model, const BodySurface& surface, const
     }
   }
   for (std::size_t k = 0; k < rootLine.size(); ++k) {
-    const glm::dvec3 w = pl.place(model, rootLine[k]) + rootMove[k];
-    out.root.push_back(glm::vec3(w));
+    const glm::vec3 w(pl.place(model, rootLine[k]) + rootMove[k]);
+    out.root.push_back({w, w, w});
   }
 
   // 5. Mid-surface normals (OpenMesh, from the placed triangles), oriented to the placement's front (+z when flat).
@@ -390,6 +406,11 @@ FinSolid buildFinSolid(const FishModel& model, const BodySurface& surface, const
   addOutwardFaces(solid, faces);
   copyOut(solid, out.mesh, glm::vec3(pl.normal()));
   out.mesh.uvs = std::move(uvOf);
+  // The root's front and back edges (the root strip's vertices).
+  for (std::size_t k = 1; k + 1 < arc.size(); ++k) {
+    out.root[k].front = out.mesh.positions[static_cast<std::size_t>(front[arc[k]].idx())];
+    out.root[k].back = out.mesh.positions[static_cast<std::size_t>(back[arc[k]].idx())];
+  }
   return out;
 }
 
@@ -399,10 +420,13 @@ std::vector<FinMesh> finMeshes(const FishModel& model) {
   std::vector<FinMesh> out;
   if (model.fins.empty()) return out;
   const BodySurface surface(model);
+  bool paired = false;
+  for (const FinModel& fin : model.fins) paired = paired || fin.paired;
+  const MeshData body = paired ? bodyMesh(model) : MeshData{};  // paired roots go onto its nearest point
   for (std::size_t f = 0; f < model.fins.size(); ++f) {
     const FinModel& fin = model.fins[f];
     if (fin.outline.size() < 3) continue;
-    FinSolid solid = buildFinSolid(model, surface, fin);
+    FinSolid solid = buildFinSolid(model, surface, body, fin);
     FinMesh near;
     near.kind = fin.kind;
     near.fin = static_cast<int>(f);
@@ -415,7 +439,11 @@ std::vector<FinMesh> finMeshes(const FishModel& model) {
       twin.twin = true;
       twin.mesh = mirroredThroughZ(near.mesh);
       twin.root = solid.root;
-      for (glm::vec3& p : twin.root) p.z = -p.z;
+      for (FinRootSection& r : twin.root) {
+        r.centre.z = -r.centre.z;
+        r.front.z = -r.front.z;
+        r.back.z = -r.back.z;
+      }
       out.push_back(std::move(near));
       out.push_back(std::move(twin));
     } else {
@@ -428,7 +456,12 @@ std::vector<FinMesh> finMeshes(const FishModel& model) {
 double maxFinRootGap(const MeshData& body, const std::vector<FinMesh>& fins) {
   double worst = 0.0;
   for (const FinMesh& f : fins)
-    for (const glm::vec3& p : f.root) worst = std::max(worst, distanceToMesh(body, glm::dvec3(p)));
+    for (const FinRootSection& r : f.root) {
+      double gap = std::numeric_limits<double>::infinity();
+      for (const glm::vec3& p : {r.centre, r.front, r.back})
+        gap = std::min(gap, insideMesh(body, glm::dvec3(p)) ? 0.0 : distanceToMesh(body, glm::dvec3(p)));
+      worst = std::max(worst, gap);
+    }
   return worst;
 }
 

@@ -6,6 +6,7 @@
 #include <limits>
 #include <unordered_map>
 
+#include <glm/common.hpp>
 #include <glm/geometric.hpp>
 
 #include "spline.h"
@@ -156,13 +157,49 @@ MeshData mirroredThroughZ(const MeshData& in) {
   return m;
 }
 
-double distanceToMesh(const MeshData& m, const glm::dvec3& p) {
+glm::dvec3 closestPointOnMesh(const MeshData& m, const glm::dvec3& p) {
   double best = std::numeric_limits<double>::infinity();
+  glm::dvec3 out = p;
   for (std::size_t t = 0; t + 2 < m.indices.size(); t += 3) {
     const glm::dvec3 a = m.positions[m.indices[t]], b = m.positions[m.indices[t + 1]], c = m.positions[m.indices[t + 2]];
-    best = std::min(best, glm::length(p - closestOnTriangle(p, a, b, c)));
+    // The triangle's bounding box farther than the best so far: skip the exact test.
+    const glm::dvec3 lo = glm::min(a, glm::min(b, c)), hi = glm::max(a, glm::max(b, c));
+    const glm::dvec3 gap = glm::max(glm::dvec3(0.0), glm::max(lo - p, p - hi));
+    if (glm::dot(gap, gap) >= best) continue;
+    const glm::dvec3 q = closestOnTriangle(p, a, b, c);
+    const double d = glm::dot(p - q, p - q);
+    if (d < best) {
+      best = d;
+      out = q;
+    }
   }
-  return best;
+  return out;
+}
+
+double distanceToMesh(const MeshData& m, const glm::dvec3& p) {
+  if (m.indices.size() < 3) return std::numeric_limits<double>::infinity();
+  return glm::length(p - closestPointOnMesh(m, p));
+}
+
+bool insideMesh(const MeshData& m, const glm::dvec3& p) {
+  const glm::dvec3 dir = glm::normalize(glm::dvec3(1.0, 0.0137, 0.0071));
+  int crossings = 0;
+  for (std::size_t t = 0; t + 2 < m.indices.size(); t += 3) {
+    // Moeller-Trumbore, counting hits with a positive ray parameter.
+    const glm::dvec3 a = m.positions[m.indices[t]], b = m.positions[m.indices[t + 1]], c = m.positions[m.indices[t + 2]];
+    const glm::dvec3 e1 = b - a, e2 = c - a, h = glm::cross(dir, e2);
+    const double det = glm::dot(e1, h);
+    if (std::abs(det) < 1e-14) continue;
+    const double inv = 1.0 / det;
+    const glm::dvec3 s = p - a;
+    const double u = inv * glm::dot(s, h);
+    if (u < 0.0 || u > 1.0) continue;
+    const glm::dvec3 q = glm::cross(s, e1);
+    const double v = inv * glm::dot(dir, q);
+    if (v < 0.0 || u + v > 1.0) continue;
+    if (inv * glm::dot(e2, q) > 0.0) ++crossings;
+  }
+  return crossings % 2 == 1;
 }
 
 std::size_t coincidentFaceCount(const MeshData& m, double tol) {

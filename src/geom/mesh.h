@@ -45,6 +45,12 @@ MeshData mirroredThroughZ(const MeshData& mesh);
 // Distance from a point to the nearest triangle of the mesh (brute force over all triangles; +infinity for a mesh
 // without triangles). World units.
 double distanceToMesh(const MeshData& mesh, const glm::dvec3& p);
+// The nearest point of the mesh's triangles to p (p itself for a mesh without triangles).
+glm::dvec3 closestPointOnMesh(const MeshData& mesh, const glm::dvec3& p);
+
+// Whether a point lies inside a closed mesh: the parity of a ray's crossings with the triangles (the ray slightly
+// off the axes, so it misses edges and vertices of axis-aligned meshes). Meaningless for an open mesh.
+bool insideMesh(const MeshData& mesh, const glm::dvec3& p);
 
 // Pairs of triangles with the same three corner positions in any order, each coordinate rounded to a grid of
 // 2 * tolerance world units: the coincident faces (a front and a back copy at one place) that render black in

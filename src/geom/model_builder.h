@@ -123,12 +123,18 @@ class BodyLoft {
 // World-space polyline of section k's curve (`samples` points, closed, last != first), for drawing.
 std::vector<glm::vec3> sectionCurveWorld(const FishModel& model, int k, int samples = 64);
 
+// One cross-section of a fin's root, world: the root curve's point and the solid's front and back edges there.
+struct FinRootSection {
+  glm::vec3 centre{0.0f}, front{0.0f}, back{0.0f};
+  bool operator==(const FinRootSection&) const = default;
+};
+
 struct FinMesh {
   Part kind = Part::Dorsal;
   bool twin = false;  // the mirrored far-side copy of a paired fin
   int fin = 0;        // index into FishModel::fins
   MeshData mesh;      // a closed, outward-facing thin solid, UVs into the fin's texture
-  std::vector<glm::vec3> root;  // the root curve: mid-surface points along the root, world (on the body surface)
+  std::vector<FinRootSection> root;  // along the root, in outline order (at its two ends front = back = centre)
 };
 // Each fin is a thin closed solid (OpenMesh, like the body):
 //   1. Its outline sampled at 4 N points (finPolygon; simple: checked when built), ear-clipped, refined in its plane
@@ -142,9 +148,11 @@ struct FinMesh {
 //      counter-clockwise in the side view), shift (along * axis.direction() + up * axis.normalUp(), photo px),
 //      opening (rotation about the moved base line, the fin's side lifting towards +z), at world z =
 //      depth * depthScale. Then the root is moved onto the body surface (BodySurface): a median fin's onto the
-//      mesh's outline at z = 0 (the ridge), a paired fin's onto the flank at its photo position with u kept 10 % of
-//      the half-height inside (as the depth rule of attachFins), the move fading out (quadratically) over 35 % of
-//      the fin's reach from the root; a paired fin is then lifted wherever it would lie under the surface (plus half
+//      mesh's outline at z = 0 (the ridge), sunk along the outline's inward normal until the root's front and back
+//      edges touch the surface too (at most a quarter of the root thickness), a paired fin's straight in depth onto
+//      the flank where the body is at least the root thickness T deep, else onto the nearest point of the body mesh
+//      (the least move onto the flank), the move fading out (quadratically) over 35 % of the fin's reach from the
+//      root; a paired fin is then lifted wherever it would lie under the surface (plus half
 //      its thickness away from the root), so it lies on the flank and never inside the body.
 //   5. Front and back: the mid-surface offset by +-t / 2 along its normal (front = the side facing +z when flat);
 //      one vertex where t = 0 (the rim), a strip of triangles closing the root.
@@ -152,8 +160,10 @@ struct FinMesh {
 // photo's fin (the far side mirrored). A paired fin's twin is the mirror image through z = 0.
 std::vector<FinMesh> finMeshes(const FishModel& model);
 
-// Largest distance from a fin's root curve (FinMesh::root) to the body mesh, over all fins (world units = photo px;
-// 0 without fins).
+// The gap between the fins' roots and the body, world units (photo px); 0 without fins. A root section's gap is
+// the distance to the body mesh of the nearest of its three points (FinRootSection), 0 when any of them lies
+// inside the body (insideMesh: the fin reaches into it there); the result is the largest over every section of
+// every fin.
 double maxFinRootGap(const MeshData& body, const std::vector<FinMesh>& fins);
 
 // The eyes: none unless params.eyes and model.eye; else the near and the far eye (mirror image through z = 0). Each

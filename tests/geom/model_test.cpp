@@ -248,6 +248,11 @@ TEST(MeshQueries, DistanceAndCoincidentFaces) {
   EXPECT_NEAR(distanceToMesh(t, {1, 1, 1}), 2 / std::sqrt(3.0), 1e-9);  // above the slanted face
   EXPECT_NEAR(distanceToMesh(t, {0.1, 0.1, 0.1}), 0.1, 1e-12);        // inside: to the nearest face
   EXPECT_TRUE(std::isinf(distanceToMesh(MeshData{}, {0, 0, 0})));
+  EXPECT_TRUE(insideMesh(t, {0.1, 0.1, 0.1}));
+  EXPECT_TRUE(insideMesh(t, {0.3, 0.3, 0.3}));
+  EXPECT_FALSE(insideMesh(t, {0.4, 0.4, 0.4}));  // past the slanted face x + y + z = 1
+  EXPECT_FALSE(insideMesh(t, {-0.1, 0.1, 0.1}));
+  EXPECT_FALSE(insideMesh(t, {2, 0.1, 0.1}));
   EXPECT_EQ(coincidentFaceCount(t), 0u);
   // A face and its flipped copy (the old flat fins' two layers) coincide, also through a duplicated vertex; a copy
   // 1e-3 away does not.
@@ -466,11 +471,14 @@ TEST(Fins, BaseLineDepthAndMeshes) {
     const std::vector<glm::dvec2> poly = finPolygon(fin);
     const double polyArea = std::abs(polygonArea(poly));
     // The root lies on the body surface: within 0.5 % of the body length of the body mesh.
+    const double T = fin.settings.thicknessPercent / 100.0 * L;
     ASSERT_GE(fm.root.size(), 2u);
-    for (const glm::vec3 r : fm.root) EXPECT_LE(distanceToMesh(body, glm::dvec3(r)), 0.005 * L);
+    EXPECT_LE(maxFinRootGap(body, {fm}), 0.005 * L);
+    // The root curve itself stays within a quarter of the root thickness of the surface (sunk, not floating).
+    for (const FinRootSection& r : fm.root)
+      EXPECT_LE(distanceToMesh(body, glm::dvec3(r.centre)), 0.26 * T + 1e-3);
     // Thickness: the dorsal fin lies in z = 0: its solid spans about the root thickness in z, and its rim
     // (outline points far from the root) is thin.
-    const double T = fin.settings.thicknessPercent / 100.0 * L;
     if (fm.kind == Part::Dorsal) {
       double zmin = 1e9, zmax = -1e9;
       for (const glm::vec3 q : fm.mesh.positions) {
@@ -514,7 +522,7 @@ TEST(Fins, BaseLineDepthAndMeshes) {
         if (sign * fm.mesh.normals[i].z <= 0.5f) continue;
         const double depth = surface.depthAt(worldToPhoto(m, glm::dvec3(q.x, q.y, 0.0))).z;
         double toRoot = 1e9;
-        for (const glm::vec3 r : fm.root) toRoot = std::min(toRoot, glm::length(q - glm::dvec3(r)));
+        for (const FinRootSection& r : fm.root) toRoot = std::min(toRoot, glm::length(q - glm::dvec3(r.centre)));
         EXPECT_GE(sign * q.z, depth - (toRoot < 3 * T ? 0.5 * T : 1e-3)) << toRoot;
         checked += depth > 0 && toRoot >= 3 * T;
       }
@@ -641,7 +649,7 @@ TEST(Fins, SettingsMoveTheFinAndKeepTheRootOnTheBody) {
     EXPECT_NEAR(mv.mesh.positions[i].x - flat.mesh.positions[i].x, 10.0, 1e-3);
     EXPECT_NEAR(mv.mesh.positions[i].y - flat.mesh.positions[i].y, 5.0, 1e-3);
   }
-  for (const glm::vec3 r : mv.root) EXPECT_LE(distanceToMesh(body, glm::dvec3(r)), 0.005 * L);
+  EXPECT_LE(maxFinRootGap(body, {mv}), 0.005 * L);
   // Tilt: rotation about the base midpoint, counter-clockwise in the side view.
   FishModel tilted = m;
   tilted.fins[dorsal].settings.tiltDegrees = 30;
@@ -653,7 +661,7 @@ TEST(Fins, SettingsMoveTheFinAndKeepTheRootOnTheBody) {
     EXPECT_NEAR(r1.x, c * r0.x - s * r0.y, 1e-3);
     EXPECT_NEAR(r1.y, s * r0.x + c * r0.y, 1e-3);
   }
-  for (const glm::vec3 r : tl.root) EXPECT_LE(distanceToMesh(body, glm::dvec3(r)), 0.005 * L);
+  EXPECT_LE(maxFinRootGap(body, {tl}), 0.005 * L);
   // Opening: the free part lifts towards +z; the root stays on the ridge.
   FishModel open = m;
   open.fins[dorsal].settings.openingDegrees = 90;
@@ -661,7 +669,7 @@ TEST(Fins, SettingsMoveTheFinAndKeepTheRootOnTheBody) {
   double maxZ = 0;
   for (const glm::vec3 q : op.mesh.positions) maxZ = std::max(maxZ, static_cast<double>(q.z));
   EXPECT_GT(maxZ, 40.0);
-  for (const glm::vec3 r : op.root) EXPECT_LE(distanceToMesh(body, glm::dvec3(r)), 0.005 * L);
+  EXPECT_LE(maxFinRootGap(body, {op}), 0.005 * L);
   EXPECT_TRUE(isOutwardOriented(op.mesh));
   // Thickness: twice the setting, twice as thick.
   FishModel thick = m;

@@ -7,6 +7,7 @@
 // On a mismatch the actual image and a diff (|actual - golden| x 4 per channel) are written to
 // <build>/tests/gl/failures/.
 #include <algorithm>
+#include <cstring>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -127,6 +128,37 @@ TEST_F(ModelGoldenTest, TexturedThreeQuarterView) {
   RenderTarget target = RenderTarget::create(size);
   r.render(target, r.presetView(ViewPreset::ThreeQuarter, size, true), RenderStyle());
   compareWithGolden(target.readRgba(), "sample_three_quarter");
+}
+
+// Eyes draw with the body: a side-view silhouette does not change (they lie inside the body's outline), the
+// three-quarter picture changes around the eye only (its bulge catches the light differently).
+TEST_F(ModelGoldenTest, EyesDrawWithTheBody) {
+  ASSERT_TRUE(s_model) << s_modelError;
+  FishModel withEye = *s_model;
+  const BodySection& sec = withEye.sections[withEye.sections.size() * 9 / 10];
+  withEye.eye = EyeModel{sec.center + 0.3 * sec.a * withEye.axis.normalUp(), 0.3 * sec.a};
+  ASSERT_EQ(eyeMeshes(withEye).size(), 2u);
+  ModelRenderer plain, eyed;
+  plain.setModel(*s_model);
+  eyed.setModel(withEye);
+  const glm::ivec2 photo(s_model->photoWidth, s_model->photoHeight);
+  RenderTarget a = RenderTarget::create(photo), b = RenderTarget::create(photo);
+  RenderStyle sil;
+  sil.silhouette = true;
+  plain.render(a, ViewParams::photoFrame(), sil);
+  eyed.render(b, ViewParams::photoFrame(), sil);
+  EXPECT_TRUE(readSilhouette(a) == readSilhouette(b));
+  const glm::ivec2 size(320, 200);
+  RenderTarget c = RenderTarget::create(size), d = RenderTarget::create(size);
+  const ViewParams view = plain.presetView(ViewPreset::ThreeQuarter, size, true);
+  plain.render(c, view, RenderStyle());
+  eyed.render(d, view, RenderStyle());
+  const Image ic = c.readRgba(), id = d.readRgba();
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < ic.pixels.size(); i += 4) differ += std::memcmp(&ic.pixels[i], &id.pixels[i], 4) != 0;
+  std::printf("eye: %zu of %d pixels change in the three-quarter view\n", differ, size.x * size.y);
+  EXPECT_GT(differ, 10u);
+  EXPECT_LT(differ, std::size_t(size.x * size.y / 50));
 }
 
 TEST_F(ModelGoldenTest, OverlaysOnTheSampleModel) {
