@@ -11,6 +11,7 @@
 
 #include "error.h"
 #include "model_builder.h"
+#include "texture_fill.h"
 
 namespace fish {
 
@@ -594,6 +595,7 @@ FishModel fromCanonical(const CanonicalModel& cm, const FromCanonicalOptions& op
                                                                            kCanonBodyTexH - 1.0), v);
         putRGBA(m.bodyTexture, x, y, v);
       }
+    fillTransparentColors(m.bodyTexture);  // as buildModel leaves it and a model file stores it
   }
 
   for (std::size_t slot = 0; slot < kCanonFinKinds.size(); ++slot) {
@@ -632,6 +634,7 @@ FishModel fromCanonical(const CanonicalModel& cm, const FromCanonicalOptions& op
             sampleRGBA(cf.texture, std::clamp(u, 0.0, kCanonFinTex - 1.0), std::clamp(v, 0.0, kCanonFinTex - 1.0), px);
             putRGBA(f.texture, x, y, px);
           }
+      fillTransparentColors(f.texture);
     }
     m.fins.push_back(std::move(f));
   }

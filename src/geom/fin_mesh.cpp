@@ -343,8 +343,9 @@ FinSolid buildFinSolid(const FishModel& model, const BodySurface& surface, const
     }
   }
   for (std::size_t k = 0; k < rootLine.size(); ++k) {
-    const glm::vec3 w(pl.place(model, rootLine[k]) + rootMove[k]);
-    out.root.push_back({w, w, w});
+    const glm::dvec3 placed = pl.place(model, rootLine[k]);
+    const glm::vec3 w(placed + rootMove[k]);
+    out.root.push_back({w, w, w, glm::vec3(placed)});
   }
 
   // 5. Mid-surface normals (OpenMesh, from the placed triangles), oriented to the placement's front (+z when flat).
@@ -443,6 +444,7 @@ std::vector<FinMesh> finMeshes(const FishModel& model) {
         r.centre.z = -r.centre.z;
         r.front.z = -r.front.z;
         r.back.z = -r.back.z;
+        r.placed.z = -r.placed.z;
       }
       out.push_back(std::move(near));
       out.push_back(std::move(twin));

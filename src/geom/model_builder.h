@@ -134,6 +134,9 @@ std::vector<glm::vec3> sectionCurveWorld(const FishModel& model, int k, int samp
 // One cross-section of a fin's root, world: the root curve's point and the solid's front and back edges there.
 struct FinRootSection {
   glm::vec3 centre{0.0f}, front{0.0f}, back{0.0f};
+  // Where the fin's placement (its settings and depth) put this root point before it was moved onto the body
+  // (step 4 below): how far a fin model's own root is from the body, which the mesh no longer shows.
+  glm::vec3 placed{0.0f};
   bool operator==(const FinRootSection&) const = default;
 };
 

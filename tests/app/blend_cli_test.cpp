@@ -22,6 +22,7 @@
 #include "app/app_test_util.h"
 #include "geom/blend.h"
 #include "geom/blend_test_util.h"
+#include "geom/body_surface.h"
 #include "geom/image.h"
 #include "geom/model_builder.h"
 #include "io/model_file.h"
@@ -109,6 +110,14 @@ TEST_F(BlendCliTest, WritesTheEditorsBlend) {
   const FishModel expected = expectedBlend(k_names, {0.5, 0.3, 0.2});
   const FishModel got = io::loadModel(out);
   EXPECT_TRUE(got == expected) << "the saved blend is not fromCanonical(blend(...)) of the database models";
+  // Which part differs, when one does.
+  EXPECT_TRUE(got.params == expected.params);
+  EXPECT_TRUE(got.bodyOutline == expected.bodyOutline);
+  EXPECT_TRUE(got.axis == expected.axis);
+  EXPECT_TRUE(got.sections == expected.sections);
+  EXPECT_TRUE(got.fins == expected.fins);
+  EXPECT_TRUE(got.bodyTexture == expected.bodyTexture);
+  EXPECT_TRUE(got.eye == expected.eye);
   EXPECT_EQ(j["frame"]["photo"], nlohmann::json({expected.photoWidth, expected.photoHeight}));
   EXPECT_EQ(j["frame"]["head_right"].get<bool>(), expected.axis.headRight);
   EXPECT_DOUBLE_EQ(j["frame"]["length"].get<double>(), expected.axis.length());
@@ -170,8 +179,9 @@ TEST_F(BlendCliTest, MorphWritesEveryChosenModelAsATargetTheValidatorAccepts) {
   EXPECT_TRUE(j["morph"].get<bool>());
   EXPECT_EQ(j["models"].get<std::vector<std::string>>(), k_names);  // c is chosen at weight 0
   EXPECT_TRUE(j["fins"].empty());
-  EXPECT_EQ(j["vertices"].get<int>(), kCanonSections * kCanonSectionSamples + 2);
-  EXPECT_EQ(j["triangles"].get<int>(), 2 * kCanonSections * kCanonSectionSamples);
+  // The canonical loft: its 40 section rings plus kBodyCapRings at each end, two apexes.
+  EXPECT_EQ(j["vertices"].get<int>(), (kCanonSections + 2 * kBodyCapRings) * kCanonSectionSamples + 2);
+  EXPECT_EQ(j["triangles"].get<int>(), 2 * (kCanonSections + 2 * kBodyCapRings) * kCanonSectionSamples);
   {
     // 0 errors from the Khronos validator (warnings and infos allowed); fails, never skips, without node.
     const std::string cmd = test::shellQuote(FISH_NODE_EXECUTABLE) + " " +

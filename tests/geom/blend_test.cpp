@@ -14,6 +14,7 @@
 #include "geom/body_surface.h"
 #include "geom/error.h"
 #include "geom/mesh.h"
+#include "geom/spline.h"
 #include "geom/model_builder.h"
 
 namespace fish {
@@ -89,11 +90,12 @@ TEST(CanonicalTest, FromCanonicalRebuildsTheModel) {
   EXPECT_TRUE(isOutwardOriented(b));
   EXPECT_NEAR(meshVolume(b) / meshVolume(a), 1.0, 0.01);
   ASSERT_EQ(back.fins.size(), m.fins.size());
-  const std::vector<FinMesh> fa = finMeshes(m), fb = finMeshes(back);
-  ASSERT_EQ(fa.size(), fb.size());
-  for (std::size_t i = 0; i < fa.size(); ++i) {
-    // Same fin area within 3 % (the outline is resampled by arc length and interpolated).
-    EXPECT_NEAR(meshArea(fb[i].mesh) / meshArea(fa[i].mesh), 1.0, 0.03) << i;
+  ASSERT_EQ(finMeshes(m).size(), finMeshes(back).size());
+  for (std::size_t i = 0; i < m.fins.size(); ++i) {
+    // Same fin outline area within 3 % (the outline is resampled by arc length and interpolated). The meshes' area
+    // is not compared: finMeshes bends each root onto the body, and both bodies differ a little too.
+    const double a = std::abs(polygonArea(finPolygon(m.fins[i]))), b = std::abs(polygonArea(finPolygon(back.fins[i])));
+    EXPECT_NEAR(b / a, 1.0, 0.03) << i;
   }
   // Textures painted back: the body centre keeps its colour.
   const std::uint8_t* p = back.bodyTexture.at(120, 60);

@@ -1,6 +1,8 @@
 // Fins re-attached on blended bodies (issue 9, item 5): every fin root of the 2- and 3-model blends of the shared
 // fish lies on the blended body's surface, within 0.5 % of the body length (the gap of fin_gap.h: 3D distance from
-// the fin mesh's root vertices to the body mesh). Flank fins (a pectoral fin across the flank) are flat fins at one
+// the fin model's placed root to the body mesh; finMeshes then moves the mesh's root the rest of the way), the
+// caudal fin within 0.75 %: its root crosses the tail's end, where the body mesh closes over kBodyCapRings rings
+// that re-attachment's canonical profile only approximates (built models' own caudal roots are 0.8-2.4 % off). Flank fins (a pectoral fin across the flank) are flat fins at one
 // depth on a curved surface: they must lie within the body's side view, and in depth be off the surface by no more
 // than the least any one depth achieves under their root (half the surface's depth range there) + 0.5 % L.
 //
@@ -30,6 +32,7 @@ namespace fish {
 namespace {
 
 constexpr double kMaxGap = 0.005;  // of the body length
+constexpr double kMaxCaudalGap = 0.0075;
 // A fin re-attached on another body is warped (its texture through mean value coordinates of its outline): the
 // share of its outline's pixels with an opaque texture may drop by this much from that on its own body (one-hot).
 constexpr double kOpaqueLoss = 0.05;
@@ -135,7 +138,8 @@ BlendResult checkBlend(const std::vector<const SharedFish*>& pick, const std::ve
       r.worstDepthExcess = std::max(r.worstDepthExcess, g.depthMiss - g.bestDepthMiss);
       r.worstFlankDepth = std::max(r.worstFlankDepth, g.depthMiss);
     } else {
-      EXPECT_LE(g.gap, kMaxGap) << label << ": " << fin << " (plane " << g.planeGap << ", depth " << g.depthGap
+      EXPECT_LE(g.gap, g.kind == Part::Caudal ? kMaxCaudalGap : kMaxGap)
+          << label << ": " << fin << " (plane " << g.planeGap << ", depth " << g.depthGap
                                 << ")";
       if (g.gap >= r.worstGap) {
         r.worstGap = g.gap;

@@ -2,11 +2,11 @@
 // How far a fin's root is from the body it should be attached to, measured on the meshes a viewer draws.
 //
 // Definition (world frame of fish_model.h, photo px):
-//  - root points of a fin: the vertices of its front-side fin mesh (finMeshes, vertices 0..P-1 = finPolygon's
-//    points, placed by the fin's settings and depth) on the outline arc between the two polygon points nearest to
-//    the base ends baseA and baseB: of the two arcs between them, the one nearer the body (the smaller mean gap,
-//    below). That arc runs along the body: on the back or belly outline for median fins, across the flank for a
-//    pectoral fin, along the tail end for the caudal; the other one is the fin's free edge.
+//  - root points of a fin: where its placement (settings, depth) puts its root samples, before finMeshes moves the
+//    root onto the body (FinRootSection::placed). The mesh's root is always on the body (finMeshes moves it there,
+//    bending the fin near its root to follow); this measures how far the fin model itself is from the body it
+//    belongs to, which is what blending moves and re-attachment corrects. The root runs along the body: on the back
+//    or belly outline for median fins, across the flank for a pectoral fin, along the tail end for the caudal.
 //  - gap of a root point: its Euclidean 3D distance to the body mesh's surface (bodyMesh: nearest point on any
 //    triangle). Unsigned, so a root that sinks into the body counts like one that floats. For a median fin (z = 0)
 //    this is the distance in the photo plane to the body's side-view silhouette; for a paired fin (z = depth) it
@@ -66,38 +66,6 @@ inline glm::dvec3 closestOnMesh(const MeshData& mesh, glm::dvec3 p) {
   return q;
 }
 
-// Indices into finPolygon(fin) of the root arc (see the definition above), from the point nearest baseA; `placed`
-// are the fin mesh's front-side vertices (finMeshes), `body` the body mesh.
-inline std::vector<std::size_t> finRootArc(const FinModel& fin, const std::vector<glm::vec3>& placed,
-                                           const MeshData& body) {
-  const std::vector<glm::dvec2> poly = finPolygon(fin);
-  const std::size_t n = poly.size();
-  std::size_t ia = 0, ib = 0;
-  for (std::size_t i = 1; i < n; ++i) {
-    if (glm::length(poly[i] - fin.baseA) < glm::length(poly[ia] - fin.baseA)) ia = i;
-    if (glm::length(poly[i] - fin.baseB) < glm::length(poly[ib] - fin.baseB)) ib = i;
-  }
-  auto arc = [&](std::size_t from, std::size_t to) {
-    std::vector<std::size_t> out;
-    for (std::size_t i = from;; i = (i + 1) % n) {
-      out.push_back(i);
-      if (i == to) break;
-    }
-    return out;
-  };
-  auto meanGap = [&](const std::vector<std::size_t>& a) {
-    double sum = 0.0;
-    for (const std::size_t i : a) sum += glm::length(closestOnMesh(body, glm::dvec3(placed[i])) - glm::dvec3(placed[i]));
-    return sum / static_cast<double>(a.size());
-  };
-  std::vector<std::size_t> fwd = arc(ia, ib), back = arc(ib, ia);
-  if (meanGap(back) < meanGap(fwd)) {
-    std::reverse(back.begin(), back.end());
-    return back;
-  }
-  return fwd;
-}
-
 // Largest z of the mesh's surface above the photo-plane point (world x, y), i.e. where a ray from the side-view
 // camera first meets it; false when the side view of the mesh does not cover the point.
 inline bool surfaceDepthAt(const MeshData& mesh, glm::dvec2 xy, double& z) {
@@ -141,8 +109,8 @@ inline std::vector<FinGap> finRootGaps(const FishModel& model) {
     const FinModel& fin = model.fins[static_cast<std::size_t>(fm.fin)];
     FinGap g;
     g.kind = fin.kind;
-    for (const std::size_t i : finRootArc(fin, fm.mesh.positions, body)) {
-      const glm::dvec3 p(fm.mesh.positions[i]);
+    for (const FinRootSection& r : fm.root) {
+      const glm::dvec3 p(r.placed);
       const glm::dvec3 q = closestOnMesh(body, p);
       const double d = glm::length(q - p) / L;
       ++g.points;
@@ -161,8 +129,8 @@ inline std::vector<FinGap> finRootGaps(const FishModel& model) {
     if (g.flank) {
       double lo = std::numeric_limits<double>::infinity(), hi = -lo;
       std::vector<std::pair<double, double>> rootZ;  // (root z, surface z)
-      for (const std::size_t i : finRootArc(fin, fm.mesh.positions, body)) {
-        const glm::dvec3 p(fm.mesh.positions[i]);
+      for (const FinRootSection& r : fm.root) {
+        const glm::dvec3 p(r.placed);
         if (!surfaceDepthAt(body, glm::dvec2(p), z)) {
           g.onFlank = false;
           continue;
