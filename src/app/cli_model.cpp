@@ -205,7 +205,11 @@ int runBuild(std::span<const std::string_view> args) {
   const BuildArgs a = parseBuild(args);
   checkOutputFile(a.out);
 
+  // Every part becomes a photo-size texture of the model: a photo too large for that is refused before any work.
+  if (const auto h = seg::peekImageHeader(a.input.photo))
+    io::checkModelTextureBudget(h->displayWidth(), h->displayHeight(), a.input.parts.size(), a.input.photo.string());
   Project project = loadSegmentationInput(a.input);
+  io::checkModelTextureBudget(project.photo.width, project.photo.height, a.input.parts.size(), a.input.photo.string());
   segmentParts(project, a.input);
   const FishModel model = buildModel(project, a.params);
   const MeshData body = bodyMesh(model);
@@ -244,6 +248,7 @@ int runRender(std::span<const std::string_view> args) {
   const FishModel model = io::loadModel(a.model);
 
   std::unique_ptr<gl::Context> context;
+  gl::preferSingleThreadedRasterizer();  // one frame; and no hang where threads cannot be made (RLIMIT_NPROC)
   try {
     context = gl::createHeadlessContext();
   } catch (const Error& e) {

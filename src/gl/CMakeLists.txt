@@ -29,4 +29,4 @@ target_include_directories(fish_gl PUBLIC ${PROJECT_SOURCE_DIR}/src)
 # glfw is public: GlfwWindow::handle() hands out the GLFWwindow* (e.g. to ImGui's GLFW backend).
 target_link_libraries(fish_gl
   PUBLIC fish_geom OpenGL::OpenGL glm::glm glfw
-  PRIVATE fish_shaders OpenGL::EGL fish_warnings)
+  PRIVATE fish_shaders OpenGL::EGL Threads::Threads fish_warnings)

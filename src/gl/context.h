@@ -21,7 +21,8 @@ class Context {
   virtual std::string description() const = 0;  // GL_RENDERER / GL_VERSION, for logs and the README
 };
 
-// EGL surfaceless context, current on the calling thread when returned.
+// EGL surfaceless context, current on the calling thread when returned. The first call sets EGL_LOG_LEVEL=fatal
+// unless the variable is set, so libEGL's own warning lines do not break a command's one-line error.
 std::unique_ptr<Context> createHeadlessContext();
 
 // For a process that only draws tiny frames (the silhouette fit: ~80 triangles into 341x213): asks Mesa's llvmpipe
@@ -29,6 +30,10 @@ std::unique_ptr<Context> createHeadlessContext();
 // on the quiet 2-vCPU machine: 0.10 ms per E instead of 0.27-0.32 ms with one or two rasterizer threads, whose
 // hand-off (waking a thread on an idle vCPU) costs more than such a frame. A GPU driver ignores the variable. Call
 // before the first context, while the process has one thread (setenv); it does not change an existing context.
+// Every one-shot headless command uses it (`fishmodel render` and `fit`): llvmpipe's rasterizer threads are
+// made with the context, and when the process may not create threads (RLIMIT_NPROC) llvmpipe waits forever for
+// them; with LP_NUM_THREADS=0 it makes none. A value the user set is kept unless that many threads cannot be
+// started right now (tried first), in which case it becomes 0 as well.
 void preferSingleThreadedRasterizer();
 
 // Desktop window with an OpenGL 4.5 core context, current when returned; vsync on.

@@ -3,10 +3,15 @@
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
 
+#include <algorithm>
 #include <cstdlib>
+#include <latch>
 #include <mutex>
 #include <string>
 #include <string_view>
+#include <system_error>
+#include <thread>
+#include <vector>
 
 #include "geom/error.h"
 #include "gl/context.h"
@@ -176,8 +181,44 @@ class EglContext final : public Context {
 
 }  // namespace
 
-std::unique_ptr<Context> createHeadlessContext() { return std::make_unique<EglContext>(); }
+std::unique_ptr<Context> createHeadlessContext() {
+  // Mesa's libEGL prints "libEGL warning: ..." lines itself when a driver fails to load (under a memory limit,
+  // say) even when a context is still made, or before our own one-line error: only fatal messages unless the
+  // user asked for more. Set before the first EGL call (libEGL reads it once); an existing value wins.
+  static std::once_flag quiet;
+  std::call_once(quiet, [] { ::setenv("EGL_LOG_LEVEL", "fatal", /*overwrite=*/0); });
+  return std::make_unique<EglContext>();
+}
 
-void preferSingleThreadedRasterizer() { ::setenv("LP_NUM_THREADS", "0", /*overwrite=*/0); }
+namespace {
+
+// Whether this process can have `n` more threads running at once now (RLIMIT_NPROC counts each thread): all of
+// them are started, wait until the last one is, and end.
+bool canRunThreads(int n) {
+  std::latch started(n + 1);
+  std::vector<std::thread> threads;
+  bool ok = true;
+  try {
+    for (int i = 0; i < n; ++i) threads.emplace_back([&started] { started.arrive_and_wait(); });
+  } catch (const std::system_error&) {
+    ok = false;
+  }
+  started.count_down(n + 1 - static_cast<std::ptrdiff_t>(threads.size()));  // releases the ones that started
+  for (std::thread& t : threads) t.join();
+  return ok;
+}
+
+}  // namespace
+
+void preferSingleThreadedRasterizer() {
+  const char* set = std::getenv("LP_NUM_THREADS");
+  if (set == nullptr) {
+    ::setenv("LP_NUM_THREADS", "0", /*overwrite=*/0);
+    return;
+  }
+  // The user's choice stands unless its threads cannot be made: llvmpipe would wait for them forever.
+  const int n = std::clamp(std::atoi(set), 0, 64);
+  if (n > 0 && !canRunThreads(n)) ::setenv("LP_NUM_THREADS", "0", /*overwrite=*/1);
+}
 
 }  // namespace fish::gl

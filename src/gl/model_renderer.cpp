@@ -289,13 +289,23 @@ struct ModelRenderer::Impl {
     if (image.pixels.size() != static_cast<std::size_t>(image.width) * image.height * image.channels)
       fail(ExitCode::DataErr,
            what + " has " + std::to_string(image.pixels.size()) + " bytes, not width * height * channels");
-    Image rgba = image;
+    // Refused as bad data before anything is allocated: a model's textures have its photo's size, which the model
+    // loader keeps within seg::kMaxImageSide, the smallest limit OpenGL 4.5 allows; a driver could still offer less.
+    GLint maxSize = 0;
+    glGetIntegerv(GL_MAX_TEXTURE_SIZE, &maxSize);
+    if (image.width > maxSize || image.height > maxSize)
+      fail(ExitCode::DataErr, what + " is " + std::to_string(image.width) + "x" + std::to_string(image.height) +
+                                  ", larger than this OpenGL's texture limit of " + std::to_string(maxSize) +
+                                  " pixels per side");
+    Image rgba;
     if (image.channels == 3) {
-      rgba = Image(image.width, image.height, 4, 255);
+      Image opaque(image.width, image.height, 4, 255);
       for (std::size_t i = 0; i < static_cast<std::size_t>(image.width) * image.height; ++i)
-        for (std::size_t c = 0; c < 3; ++c) rgba.pixels[i * 4 + c] = image.pixels[i * 3 + c];
+        for (std::size_t c = 0; c < 3; ++c) opaque.pixels[i * 4 + c] = image.pixels[i * 3 + c];
+      rgba = padColors(opaque);
+    } else {
+      rgba = padColors(image);  // no intermediate copy: textures are photo-size
     }
-    rgba = padColors(rgba);
     if (slot.texture.empty() || slot.texture.size() != glm::ivec2(image.width, image.height)) {
       slot.texture = Texture2D::create(image.width, image.height, GL_RGBA8, mipLevels(image.width, image.height));
       slot.texture.setFilters(GL_LINEAR_MIPMAP_LINEAR, GL_LINEAR);

@@ -24,7 +24,7 @@ std::string displayPath(const std::filesystem::path& path) {
   return s;
 }
 
-std::string readFileLimited(const std::filesystem::path& path, std::uint64_t maxBytes) {
+std::string readFileLimited(const std::filesystem::path& path, std::uint64_t maxBytes, const PrefixCheck& checkPrefix) {
   const std::string name = displayPath(path);
   // O_NONBLOCK: opening a FIFO must not wait for a writer (it is refused below); no effect on regular files.
   int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
@@ -48,25 +48,43 @@ std::string readFileLimited(const std::filesystem::path& path, std::uint64_t max
   if (static_cast<std::uint64_t>(st.st_size) > maxBytes) throw tooLarge();
 
   std::string out;
-  out.resize(static_cast<std::size_t>(st.st_size));
   std::size_t got = 0;
-  for (;;) {
-    if (got == out.size()) {
-      // The file may have grown since fstat: keep reading, but never past the limit.
-      if (out.size() > maxBytes) throw tooLarge();
-      std::uint64_t cap = maxBytes == UINT64_MAX ? maxBytes : maxBytes + 1;  // one byte over = "too large"
-      out.resize(static_cast<std::size_t>(std::min<std::uint64_t>(std::max<std::uint64_t>(out.size() * 2, 4096), cap)));
+  auto readInto = [&](char* buf, std::size_t n) -> std::size_t {
+    for (;;) {
+      const ssize_t r = ::read(fd, buf, n);
+      if (r < 0 && errno == EINTR) continue;
+      if (r < 0) throw Error(ExitCode::NoInput, name + ": read failed: " + std::strerror(errno));
+      return static_cast<std::size_t>(r);
     }
-    ssize_t n = ::read(fd, out.data() + got, out.size() - got);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      throw Error(ExitCode::NoInput, name + ": read failed: " + std::strerror(errno));
+  };
+  auto fill = [&] {
+    while (got < out.size()) {
+      const std::size_t n = readInto(out.data() + got, out.size() - got);
+      if (n == 0) break;
+      got += n;
     }
-    if (n == 0) break;
-    got += static_cast<std::size_t>(n);
+  };
+  const auto size = static_cast<std::uint64_t>(st.st_size);
+  if (checkPrefix) {
+    // The first bytes decide before the rest is read (or its buffer allocated).
+    out.resize(static_cast<std::size_t>(std::min<std::uint64_t>(size, kPrefixBytes)));
+    fill();
+    checkPrefix(std::string_view(out.data(), got), size);
   }
-  if (got > maxBytes) throw tooLarge();
-  out.resize(got);
+  if (got == out.size()) {
+    out.resize(static_cast<std::size_t>(std::max<std::uint64_t>(size, got)));
+    fill();
+  }
+  if (got < out.size()) {
+    out.resize(got);  // shorter than fstat said: it shrank meanwhile
+    return out;
+  }
+  // The file may have grown since fstat: read on in small pieces (not into a doubled buffer), never past the limit.
+  char more[4096];
+  for (std::size_t n; (n = readInto(more, sizeof more)) > 0;) {
+    if (static_cast<std::uint64_t>(out.size()) + n > maxBytes) throw tooLarge();
+    out.append(more, n);
+  }
   return out;
 }
 

@@ -2,7 +2,9 @@
 // Small file helpers shared by the io sources (and usable by callers that need the same checks).
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
+#include <string_view>
 
 namespace fish::io {
 
@@ -12,7 +14,13 @@ std::string displayPath(const std::filesystem::path& path);
 // Whole contents of a regular file. Throws fish::Error: NoInput when it is missing, not a regular file or
 // unreadable; DataErr when it is larger than maxBytes (checked before reading, and again while reading in case the
 // file grows).
-std::string readFileLimited(const std::filesystem::path& path, std::uint64_t maxBytes);
+// With checkPrefix, the first kPrefixBytes (or the whole file when shorter) are read first and handed to it with the
+// file's size; it throws (DataErr) to refuse the file before the rest is read, so that a large file that is not
+// what the caller reads (no JSON object, no GLB header) costs no more than those bytes.
+inline constexpr std::size_t kPrefixBytes = 4096;
+using PrefixCheck = std::function<void(std::string_view prefix, std::uint64_t fileSize)>;
+std::string readFileLimited(const std::filesystem::path& path, std::uint64_t maxBytes,
+                            const PrefixCheck& checkPrefix = {});
 
 // An XDG base folder: $<xdgVariable> when it is set to an absolute path (the XDG rule: relative ones are ignored),
 // else $HOME/<homeRelative> (HOME from the password database when unset). Throws fish::Error(CantCreate) naming

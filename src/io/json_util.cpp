@@ -56,8 +56,9 @@ class TrackingParser final : public nlohmann::json_sax<json> {
   bool end_object() override { return close(); }
   bool start_array(std::size_t) override { return open(json::value_t::array, true); }
   bool end_array() override { return close(); }
-  bool parse_error(std::size_t, const std::string&, const json::exception& ex) override {
+  bool parse_error(std::size_t position, const std::string&, const json::exception& ex) override {
     m_error.message = stripJsonId(ex.what());
+    m_error.byte = position;
     m_error.where = path();
     return false;
   }

@@ -32,6 +32,7 @@ struct JsonLimits {
 struct JsonParseError {
   std::string where;    // JSON path of the value being parsed ("parts.body.strokes[0].radius"), may be empty
   std::string message;  // one line, no library id
+  std::size_t byte = 0;  // bytes the parser had read when it stopped (nlohmann's position), 0 for a limit
 };
 
 // Builds the DOM like json::parse (strict, no comments), but tracks where in the document the parser is, so that

@@ -75,6 +75,17 @@ std::string hex32(std::uint32_t v) {
   return buf;
 }
 
+bool textureBudgetFits(int width, int height, std::size_t textures) {
+  return static_cast<std::uint64_t>(std::max(width, 0)) * static_cast<std::uint64_t>(std::max(height, 0)) * 4 *
+             textures <=
+         kMaxModelTextureBytes;
+}
+std::string textureBudgetMessage(int width, int height, std::size_t textures) {
+  const std::uint64_t bytes = static_cast<std::uint64_t>(width) * static_cast<std::uint64_t>(height) * 4 * textures;
+  return str(textures) + " textures of " + sizeText(width, height) + " take " + str((bytes + (1 << 20) - 1) >> 20) +
+         " MiB decoded (photo-size RGBA each), more than the limit of " + str(kMaxModelTextureBytes >> 20) +
+         " MiB per model";
+}
 
 bool isFin(Part p) { return p != Part::Body; }
 
@@ -108,6 +119,7 @@ class ModelReader : private detail::JsonFields {
 
     FishModel m;
     readPhoto(need(fm, "photo", r), r + ".photo", m);
+    checkBudget(fm);  // on the declared sizes, before any texture is decoded
     m.params = readParams(need(fm, "params", r), r + ".params");
     readBody(need(fm, "body", r), r + ".body", m);
     const json& fins = need(fm, "fins", r);
@@ -171,7 +183,7 @@ class ModelReader : private detail::JsonFields {
   void readPhoto(const json& j, const std::string& w, FishModel& m) {
     object(j, w);
     onlyKeys(j, {"width", "height"}, w);
-    const auto maxSide = static_cast<std::int64_t>(seg::kMaxPhotoPixels);
+    const std::int64_t maxSide = seg::kMaxImageSide;  // textures are photo-size: GL draws them up to this
     m.photoWidth = m_width = integer(need(j, "width", w), w + ".width", 1, maxSide);
     m.photoHeight = m_height = integer(need(j, "height", w), w + ".height", 1, maxSide);
     if (static_cast<std::uint64_t>(m_width) * static_cast<std::uint64_t>(m_height) > seg::kMaxPhotoPixels)
@@ -294,6 +306,22 @@ class ModelReader : private detail::JsonFields {
     f.settings.tiltDegrees = number(need(st, "tilt_degrees", ws), ws + ".tilt_degrees");
     f.texture = texture(need(j, "texture", w), w + ".texture");
     return f;
+  }
+
+  // The memory budget: every texture that is not "none" becomes a photo-size RGBA image. Values of the wrong type
+  // count as textures here (they are refused later).
+  void checkBudget(const json& fm) const {
+    std::size_t textures = 0;
+    auto count = [&](const json& part) {
+      if (!part.is_object()) return;
+      const auto t = part.find("texture");
+      if (t != part.end() && *t != "none") ++textures;
+    };
+    if (const auto body = fm.find("body"); body != fm.end()) count(*body);
+    if (const auto fins = fm.find("fins"); fins != fm.end() && fins->is_array())
+      for (const json& f : *fins) count(f);
+    if (!textureBudgetFits(m_width, m_height, textures))
+      fail("", textureBudgetMessage(m_width, m_height, textures));
   }
 
   // Runs a decoder from fish_seg and makes whatever it throws a DataErr naming this file.
@@ -679,21 +707,30 @@ struct GlbChunks {
   std::optional<std::span<const std::uint8_t>> bin;
 };
 
-GlbChunks readGlbContainer(std::span<const std::uint8_t> b, const std::string& w) {
+// The 12-byte GLB header at the start of `b` against the size of the whole file (b may be only its first bytes).
+void checkGlbHeader(std::span<const std::uint8_t> b, std::uint64_t fileSize, const std::string& w) {
   auto fail = [&](const std::string& msg) { throw Error(ExitCode::DataErr, w + ": " + msg); };
-  if (b.empty()) fail("the file is empty");
-  if (b.size() < 12) fail("truncated: " + str(b.size()) + " bytes, shorter than the 12-byte GLB header");
+  if (fileSize == 0) fail("the file is empty");
+  if (fileSize < 12) fail("truncated: " + std::to_string(fileSize) + " bytes, shorter than the 12-byte GLB header");
+  if (b.size() < 12) return;
   if (std::memcmp(b.data(), "glTF", 4) != 0)
     fail("not a glTF binary (.glb) file: the magic is " +
          quote(std::string_view(reinterpret_cast<const char*>(b.data()), 4)) + ", expected \"glTF\"");
   const std::uint32_t version = readU32(b.data() + 4);
   if (version != 2) fail("GLB version " + std::to_string(version) + " is not supported (expected 2, glTF 2.0)");
   const std::uint32_t length = readU32(b.data() + 8);
-  if (length > b.size())
-    fail("truncated: the GLB header says " + std::to_string(length) + " bytes, the file has " + str(b.size()));
-  if (length < b.size())
-    fail("the GLB header says " + std::to_string(length) + " bytes, but the file has " + str(b.size()) +
+  if (length > fileSize)
+    fail("truncated: the GLB header says " + std::to_string(length) + " bytes, the file has " +
+         std::to_string(fileSize));
+  if (length < fileSize)
+    fail("the GLB header says " + std::to_string(length) + " bytes, but the file has " + std::to_string(fileSize) +
          " (data after the end)");
+}
+
+GlbChunks readGlbContainer(std::span<const std::uint8_t> b, const std::string& w) {
+  auto fail = [&](const std::string& msg) { throw Error(ExitCode::DataErr, w + ": " + msg); };
+  checkGlbHeader(b, b.size(), w);
+  const std::uint32_t length = readU32(b.data() + 8);
 
   GlbChunks chunks;
   std::size_t pos = 12;
@@ -1219,9 +1256,17 @@ FishModel decodeChecked(std::span<const std::uint8_t> bytes, const std::string& 
 
 }  // namespace
 
+void checkModelTextureBudget(int width, int height, std::size_t textures, const std::string& what) {
+  if (!textureBudgetFits(width, height, textures))
+    throw Error(ExitCode::DataErr, what + ": " + textureBudgetMessage(width, height, textures));
+}
+
 std::vector<std::uint8_t> encodeModelGlb(const FishModel& model, const MeshData& body,
                                          const std::vector<FinMesh>& fins) {
   const int w = model.photoWidth, h = model.photoHeight;
+  std::size_t textures = model.bodyTexture.empty() ? 0 : 1;
+  for (const FinModel& f : model.fins) textures += f.texture.empty() ? 0 : 1;
+  checkModelTextureBudget(w, h, textures, "cannot save model");
   checkTexture(model, model.bodyTexture, "the body");
   for (const FinModel& f : model.fins) checkTexture(model, f.texture, "the " + std::string(partName(f.kind)) + " fin");
   checkMesh(body, "the body");
@@ -1343,7 +1388,11 @@ void saveModel(const FishModel& model, const std::filesystem::path& path) {
 }
 
 FishModel loadModel(const std::filesystem::path& path) {
-  const std::string bytes = readFileLimited(path, kMaxModelFileBytes);
+  const std::string what = sanitizeLine(displayPath(path));
+  // The GLB header decides before the rest of the file is read.
+  const std::string bytes = readFileLimited(path, kMaxModelFileBytes, [&](std::string_view prefix, std::uint64_t size) {
+    checkGlbHeader(std::span(reinterpret_cast<const std::uint8_t*>(prefix.data()), prefix.size()), size, what);
+  });
   return decodeModelGlb(std::span(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()),
                         displayPath(path));
 }

@@ -45,11 +45,20 @@ namespace fish::io {
 
 inline constexpr int kModelVersion = 1;
 inline constexpr std::uint64_t kMaxModelFileBytes = std::uint64_t{256} << 20;  // 256 MiB
+// Memory budget of a model's textures as decoded: each textured part (body, fins) holds a photo-size RGBA image
+// (4 bytes per photo pixel), whatever its crop in the file. Checked on the declared sizes before any texture is
+// decoded, when saving (so every file written loads) and by `build` before it segments: 7 textured parts fit up
+// to a 19-megapixel photo, one up to the 50 MP photo limit. Rendering a model takes about 4 more bytes per texel.
+inline constexpr std::uint64_t kMaxModelTextureBytes = std::uint64_t{512} << 20;  // 512 MiB
+
+// DataErr "<what>: N textures of WxH take M MiB decoded, more than the limit of ..." when `textures` photo-size
+// RGBA textures of a width x height photo are over kMaxModelTextureBytes.
+void checkModelTextureBudget(int width, int height, std::size_t textures, const std::string& what);
 
 // The .glb bytes of `model` with the given meshes (from fish::bodyMesh / fish::finMeshes of the same model; an
 // empty mesh is left out). Throws fish::Error(Software) for a model or mesh that could not be loaded back (NaN,
-// counts that do not match the params, a texture that is not photo-size RGBA, a fin mesh without its fin, ...):
-// every file written loads.
+// counts that do not match the params, a texture that is not photo-size RGBA, a fin mesh without its fin, ...), and
+// DataErr for textures over kMaxModelTextureBytes: every file written loads.
 std::vector<std::uint8_t> encodeModelGlb(const FishModel& model, const MeshData& body,
                                          const std::vector<FinMesh>& fins);
 

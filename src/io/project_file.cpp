@@ -30,7 +30,6 @@ using detail::JsonFields;
 using detail::stripJsonId;
 
 constexpr std::string_view k_format = "fishmodel-project";
-constexpr std::uint64_t k_maxProjectBytes = std::uint64_t{1} << 30;  // 1 GiB
 constexpr int k_minIterations = 1;
 constexpr int k_maxIterations = 100;
 
@@ -71,6 +70,8 @@ void checkSavable(const Project& project) {
     cannotSave("the photo has " + std::to_string(photo.channels) + " channels, expected 3 (RGB)");
   if (static_cast<std::uint64_t>(photo.width) * static_cast<std::uint64_t>(photo.height) > seg::kMaxPhotoPixels)
     cannotSave("the photo is larger than " + std::to_string(seg::kMaxPhotoPixels) + " pixels");
+  if (photo.width > seg::kMaxImageSide || photo.height > seg::kMaxImageSide)
+    cannotSave("the photo is wider or taller than " + std::to_string(seg::kMaxImageSide) + " pixels");
   if (photo.pixels.size() != static_cast<std::size_t>(photo.width) * photo.height * 3)
     cannotSave("the photo's pixel buffer does not match its size");
   const int iters = project.segmentation.iterations;
@@ -104,9 +105,31 @@ void checkSavable(const Project& project) {
 
 json pngJson(const Bytes& png) { return base64Encode(png); }
 
+// Decoded bytes per photo pixel of a part's images (base labels 1, mask 1, texture 4).
+constexpr std::uint64_t k_labelBytes = 1, k_maskBytes = 1, k_textureBytes = 4, k_photoBytes = 3;
+
+std::uint64_t partBytesPerPixel(const PartState& s) {
+  return (s.baseLabels.empty() ? 0 : k_labelBytes) + (s.mask.empty() ? 0 : k_maskBytes) +
+         (s.texture.empty() ? 0 : k_textureBytes);
+}
+
 }  // namespace
 
+void checkProjectImageBudget(int width, int height, std::uint64_t partImageBytesPerPixel, const std::string& what) {
+  const std::uint64_t px = static_cast<std::uint64_t>(std::max(width, 0)) * static_cast<std::uint64_t>(std::max(height, 0));
+  const std::uint64_t bytes = px * (k_photoBytes + partImageBytesPerPixel);
+  if (bytes > kMaxProjectImageBytes)
+    throw Error(ExitCode::DataErr,
+                what + ": its images take " + std::to_string((bytes + (1 << 20) - 1) >> 20) +
+                    " MiB decoded (a " + sizeText(width, height) + " photo and part images of " +
+                    std::to_string(partImageBytesPerPixel) + " bytes per pixel), more than the limit of " +
+                    std::to_string(kMaxProjectImageBytes >> 20) + " MiB per project");
+}
+
 std::string serializeProject(const Project& project) {
+  std::uint64_t perPixel = 0;
+  for (const PartState& s : project.parts) perPixel += partBytesPerPixel(s);
+  checkProjectImageBudget(project.photo.width, project.photo.height, perPixel, "cannot save project");
   checkSavable(project);
   const Image& photo = project.photo;
   Bytes photoPng = seg::encodePng(photo);
@@ -172,9 +195,10 @@ class ProjectReader : private JsonFields {
 
     Project project;
     project.photoPath = string(need(root, "photo_path", ""), "photo_path");
-    project.photo = photo(need(root, "photo", ""));
-    m_width = project.photo.width;
-    m_height = project.photo.height;
+    const json& ph = object(need(root, "photo", ""), "photo");
+    photoSize(ph);
+    checkBudget(root);  // on the declared sizes, before any image is decoded
+    project.photo = photo(ph);
 
     const json& seg = object(need(root, "segmentation", ""), "segmentation");
     onlyKeys(seg, {"iterations"}, "segmentation");
@@ -241,14 +265,37 @@ class ProjectReader : private JsonFields {
     }
   }
 
-  Image photo(const json& j) const {
-    const json& ph = object(j, "photo");
+  // photo.width and photo.height into m_width, m_height: within the image limits of seg/image_io.h.
+  void photoSize(const json& ph) {
     onlyKeys(ph, {"width", "height", "sha256", "png"}, "photo");
-    const auto maxSide = static_cast<std::int64_t>(seg::kMaxPhotoPixels);
-    int w = static_cast<int>(integer(need(ph, "width", "photo"), "photo.width", 1, maxSide));
-    int h = static_cast<int>(integer(need(ph, "height", "photo"), "photo.height", 1, maxSide));
-    if (static_cast<std::uint64_t>(w) * static_cast<std::uint64_t>(h) > seg::kMaxPhotoPixels)
-      fail("photo", "is " + sizeText(w, h) + ", more than " + std::to_string(seg::kMaxPhotoPixels) + " pixels");
+    const std::int64_t maxSide = seg::kMaxImageSide;
+    m_width = static_cast<int>(integer(need(ph, "width", "photo"), "photo.width", 1, maxSide));
+    m_height = static_cast<int>(integer(need(ph, "height", "photo"), "photo.height", 1, maxSide));
+    if (static_cast<std::uint64_t>(m_width) * static_cast<std::uint64_t>(m_height) > seg::kMaxPhotoPixels)
+      fail("photo", "is " + sizeText(m_width, m_height) + ", more than " + std::to_string(seg::kMaxPhotoPixels) +
+                        " pixels");
+  }
+
+  // The memory budget over every image the file holds (all at the photo's size, which each header is checked
+  // against before it is decoded). Fields of the wrong type count as nothing here: they are refused later.
+  void checkBudget(const json& root) const {
+    std::uint64_t perPixel = 0;
+    const auto parts = root.find("parts");
+    if (parts != root.end() && parts->is_object())
+      for (const auto& [key, value] : parts->items()) {
+        if (!value.is_object()) continue;
+        auto has = [&](const char* field) {
+          const auto it = value.find(field);
+          return it != value.end() && it->is_string();
+        };
+        perPixel += (has("base_labels") ? k_labelBytes : 0) + (has("mask") ? k_maskBytes : 0) +
+                    (has("texture") ? k_textureBytes : 0);
+      }
+    checkProjectImageBudget(m_width, m_height, perPixel, m_what);
+  }
+
+  Image photo(const json& ph) const {
+    const int w = m_width, h = m_height;
     std::string sha = string(need(ph, "sha256", "photo"), "photo.sha256");
     bool hex = sha.size() == 64;
     for (char& c : sha) {
@@ -368,12 +415,21 @@ class ProjectReader : private JsonFields {
 
 }  // namespace
 
-Project parseProject(const std::string& text, const std::string& what) {
+namespace {
+
+[[noreturn]] void notJson(const std::string& what, const detail::JsonParseError& error) {
+  throw Error(ExitCode::DataErr, sanitizeLine(what) + ": not valid JSON" +
+                                     (error.where.empty() ? "" : " at " + error.where) + ": " + error.message);
+}
+
+json parseRoot(const std::string& text, const std::string& what) {
   json root;
   detail::JsonParseError error;
-  if (!detail::parseJsonTracked(text, root, error))
-    throw Error(ExitCode::DataErr, sanitizeLine(what) + ": not valid JSON" +
-                                       (error.where.empty() ? "" : " at " + error.where) + ": " + error.message);
+  if (!detail::parseJsonTracked(text, root, error)) notJson(what, error);
+  return root;
+}
+
+Project readRoot(const json& root, const std::string& what) {
   try {
     return ProjectReader(what).read(root);
   } catch (const Error&) {
@@ -384,12 +440,37 @@ Project parseProject(const std::string& text, const std::string& what) {
   }
 }
 
+// The first bytes of a longer file: a syntax error inside them is the error the whole file has (the parser reads
+// the same bytes up to there), and a top level that is not an object is no project however it goes on.
+void checkPrefix(std::string_view prefix, std::uint64_t fileSize, const std::string& what) {
+  if (prefix.size() >= fileSize) return;  // the whole file: parsed as usual
+  json ignored;
+  detail::JsonParseError error;
+  if (!detail::parseJsonTracked(prefix, ignored, error) && error.byte < prefix.size()) notJson(what, error);
+  std::size_t i = prefix.starts_with("\xEF\xBB\xBF") ? 3 : 0;  // nlohmann skips a UTF-8 byte order mark
+  while (i < prefix.size() && (prefix[i] == ' ' || prefix[i] == '\t' || prefix[i] == '\n' || prefix[i] == '\r')) ++i;
+  if (i < prefix.size() && prefix[i] != '{')
+    throw Error(ExitCode::DataErr, sanitizeLine(what) + ": is not a project file (the top level is not a JSON object)");
+}
+
+}  // namespace
+
+Project parseProject(const std::string& text, const std::string& what) { return readRoot(parseRoot(text, what), what); }
+
 void saveProject(const Project& project, const std::filesystem::path& path) {
   writeFileAtomic(path, serializeProject(project));
 }
 
 Project loadProject(const std::filesystem::path& path) {
-  return parseProject(readFileLimited(path, k_maxProjectBytes), displayPath(path));
+  const std::string what = displayPath(path);
+  json root;
+  {
+    const std::string text = readFileLimited(path, kMaxProjectFileBytes, [&](std::string_view prefix, std::uint64_t size) {
+      checkPrefix(prefix, size, what);
+    });
+    root = parseRoot(text, what);
+  }  // the text is freed before the images are decoded
+  return readRoot(root, what);
 }
 
 }  // namespace fish::io

@@ -11,6 +11,7 @@
 // is "foreground", "background" or "erase"; radius and points are photo pixels (floats); contour points are
 // integer pixels inside the photo. Every part listed is optional and so is every field inside a part (missing =
 // none); the top-level fields are required. Unknown fields and part names are errors, not ignored.
+#include <cstdint>
 #include <filesystem>
 #include <string>
 
@@ -19,16 +20,29 @@
 namespace fish::io {
 
 inline constexpr int kProjectVersion = 1;
+// A project file is refused above this size, before it is read.
+inline constexpr std::uint64_t kMaxProjectFileBytes = std::uint64_t{256} << 20;  // 256 MiB
+// Memory budget of one project's images as decoded (photo 3 bytes per pixel; per part base labels 1, mask 1,
+// texture 4), checked on the declared sizes before any image is decoded, and before a project is written, so
+// every file written loads. A full 7-part project fits up to about 23 megapixels, one part up to the 50 MP limit.
+inline constexpr std::uint64_t kMaxProjectImageBytes = std::uint64_t{1} << 30;  // 1 GiB
+
+// DataErr "<what>: ..." when a width x height photo with `partImageBytesPerPixel` (the sum over parts of 1 for base
+// labels, 1 for a mask, 4 for a texture) is over kMaxProjectImageBytes.
+void checkProjectImageBudget(int width, int height, std::uint64_t partImageBytesPerPixel, const std::string& what);
 
 // Throws fish::Error(Software) for a project that could not be loaded back (no photo, sizes that do not match,
-// NaN radius, iterations outside 1..100, ...): every file written parses.
+// NaN radius, iterations outside 1..100, ...), DataErr for one over kMaxProjectImageBytes: every file written
+// parses.
 std::string serializeProject(const Project& project);
 // Throws fish::Error(DataErr, "<what>: <problem>") naming what is wrong (bad JSON, wrong format/version, sizes that
 // do not match, corrupted photo data, ...), with the JSON path of the offending value.
 Project parseProject(const std::string& text, const std::string& what);
 
 void saveProject(const Project& project, const std::filesystem::path& path);  // atomic (writeFileAtomic)
-// NoInput when the file is missing or unreadable; DataErr when it is larger than 1 GiB or does not parse.
+// NoInput when the file is missing or unreadable; DataErr when it is larger than kMaxProjectFileBytes or does not
+// parse (a file whose first 4 KiB already show that it is not JSON, or not a JSON object, is refused before the
+// rest is read).
 Project loadProject(const std::filesystem::path& path);
 
 // Writes the `segment` outputs into `dir` (created if missing): NAME_mask.png, NAME_texture.png per segmented part

@@ -5,10 +5,12 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstring>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
 #include <mutex>
+#include <optional>
 #include <system_error>
 
 #include <opencv2/core.hpp>
@@ -41,11 +43,70 @@ bool startsWith(std::span<const std::uint8_t> b, std::string_view magic) {
                                                 [](char c, std::uint8_t u) { return static_cast<std::uint8_t>(c) == u; });
 }
 
-ImageHeader jpegHeader(std::span<const std::uint8_t> b, const std::string& what) {
-  // Walk the marker segments up to the first start-of-frame (SOF0..SOF15 except DHT, JPG and DAC).
+// The orientation in an APP1 segment's payload (after its length): 1..8 from IFD0's Orientation tag (a SHORT), 1
+// when that tag is missing or holds another value; 0 when the payload is not EXIF at all (an XMP APP1, say), so
+// that a later APP1 may still be the EXIF one.
+int exifOrientation(std::span<const std::uint8_t> p) {
+  if (p.size() < 14 || !std::equal(p.begin(), p.begin() + 6, "Exif\0\0")) return 0;
+  const std::span<const std::uint8_t> t = p.subspan(6);  // the TIFF structure; offsets are relative to it
+  const bool le = t[0] == 'I' && t[1] == 'I';
+  if (!le && !(t[0] == 'M' && t[1] == 'M')) return 0;
+  auto u16 = [&](std::size_t o) { return le ? le16(&t[o]) : be16(&t[o]); };
+  auto u32 = [&](std::size_t o) { return le ? le32(&t[o]) : be32(&t[o]); };
+  if (u16(2) != 42) return 0;
+  const std::uint64_t ifd = u32(4);
+  if (ifd + 2 > t.size()) return 1;
+  const std::size_t n = u16(ifd);
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::uint64_t e = ifd + 2 + 12 * std::uint64_t{k};
+    if (e + 12 > t.size()) break;
+    if (u16(e) != 0x0112) continue;
+    const std::uint16_t v = u16(e + 8);
+    return u16(e + 2) == 3 && u32(e + 4) == 1 && v >= 1 && v <= 8 ? v : 1;
+  }
+  return 1;
+}
+
+// Where a JPEG's marker walk ended.
+enum class JpegEnd {
+  Complete,  // at the end-of-image marker after at least one scan
+  InHeader,  // the file ends among the marker segments (before or between scans)
+  InScan,    // the file ends inside entropy-coded scan data: cut off, or only its end-of-image marker missing
+  NoScan,    // an end-of-image marker before any scan
+  Corrupt,   // a segment length libjpeg refuses as well: left to the decoder to report
+};
+
+struct JpegWalk {
+  ImageHeader header;
+  JpegEnd end = JpegEnd::InHeader;
+};
+
+// Walks a JPEG's markers as libjpeg reads them: the segments up to the first start-of-frame strictly (anything
+// libjpeg could read differently from us is refused: the size checked here must be the size decoded), then on
+// through every scan to the end-of-image marker, skipping stray bytes between segments as libjpeg does. Reads the
+// frame size, the EXIF orientation (first APP1 "Exif" before the first scan) and whether the data is complete:
+// libjpeg decodes a file cut off inside its scan data without an error (the missing part grey, one warning that
+// OpenCV 4.6 does not pass on), so completeness is checked here.
+JpegWalk walkJpeg(std::span<const std::uint8_t> b, const std::string& what) {
+  JpegWalk w;
+  w.header.format = "jpeg";
+  bool sof = false, scanned = false;
+  int orientation = 0;
+  auto done = [&](JpegEnd end) {
+    if (!sof) dataError(what, "JPEG without a frame header (truncated or corrupt)");
+    w.header.orientation = orientation == 0 ? 1 : orientation;
+    w.end = end;
+    return w;
+  };
   std::size_t i = 2;
-  while (i + 4 <= b.size()) {
-    if (b[i] != 0xFF) dataError(what, "corrupt JPEG header");
+  for (;;) {
+    if (i >= b.size()) return done(JpegEnd::InHeader);
+    if (b[i] != 0xFF) {
+      if (!sof) dataError(what, "corrupt JPEG header");
+      while (i < b.size() && b[i] != 0xFF) ++i;  // libjpeg skips them (a "corrupt data" warning)
+      continue;
+    }
+    if (i + 1 >= b.size()) return done(JpegEnd::InHeader);
     const std::uint8_t m = b[i + 1];
     if (m == 0xFF) {  // fill byte
       ++i;
@@ -53,18 +114,56 @@ ImageHeader jpegHeader(std::span<const std::uint8_t> b, const std::string& what)
     }
     // libjpeg skips FF 00 as garbage and then scans for the next FF; stepping over it by a length instead would put
     // this walk out of step with libjpeg, which could then find a larger frame header than the one checked here.
-    if (m == 0x00) dataError(what, "corrupt JPEG header");
+    if (m == 0x00) {
+      if (!sof) dataError(what, "corrupt JPEG header");
+      i += 2;
+      continue;
+    }
+    if (m == 0xD9) {
+      if (!sof) break;  // end before any frame header
+      return done(scanned ? JpegEnd::Complete : JpegEnd::NoScan);
+    }
     if (m == 0xD8 || (m >= 0xD0 && m <= 0xD7) || m == 0x01) {  // markers without a length
       i += 2;
       continue;
     }
+    if (i + 4 > b.size()) return done(JpegEnd::InHeader);
     const std::size_t len = be16(&b[i + 2]);
-    if (len < 2) dataError(what, "corrupt JPEG header");
-    if (m >= 0xC0 && m <= 0xCF && m != 0xC4 && m != 0xC8 && m != 0xCC) {
-      if (i + 9 > b.size()) break;
-      return {be16(&b[i + 7]), be16(&b[i + 5]), "jpeg"};
+    if (len < 2) {
+      if (!sof) dataError(what, "corrupt JPEG header");
+      return done(JpegEnd::Corrupt);
     }
-    if (m == 0xDA || m == 0xD9) break;  // scan data or end before any frame header
+    if (m >= 0xC0 && m <= 0xCF && m != 0xC4 && m != 0xC8 && m != 0xCC && !sof) {
+      if (i + 9 > b.size()) break;
+      w.header.width = be16(&b[i + 7]);
+      w.header.height = be16(&b[i + 5]);
+      sof = true;
+    }
+    if (m == 0xE1 && orientation == 0 && !scanned && i + 2 + len <= b.size())
+      orientation = exifOrientation(b.subspan(i + 4, len - 2));
+    if (m == 0xDA) {
+      if (!sof) break;  // scan data before any frame header
+      scanned = true;
+      i += 2 + len;
+      // Entropy-coded data runs to the next marker that is neither a stuffed FF 00 nor a restart marker.
+      for (;;) {
+        if (i >= b.size()) return done(JpegEnd::InScan);
+        const auto* p = static_cast<const std::uint8_t*>(std::memchr(&b[i], 0xFF, b.size() - i));
+        if (p == nullptr) return done(JpegEnd::InScan);
+        const std::size_t at = static_cast<std::size_t>(p - b.data());
+        if (at + 1 >= b.size()) return done(JpegEnd::InScan);
+        const std::uint8_t next = b[at + 1];
+        if (next == 0x00 || (next >= 0xD0 && next <= 0xD7)) {
+          i = at + 2;
+        } else if (next == 0xFF) {
+          i = at + 1;
+        } else {
+          i = at;
+          break;
+        }
+      }
+      continue;
+    }
     i += 2 + len;
   }
   dataError(what, "JPEG without a frame header (truncated or corrupt)");
@@ -185,28 +284,84 @@ class QuietStderr {
   int m_saved = -1;
 };
 
-cv::Mat decodeChecked(std::span<const std::uint8_t> bytes, const std::string& what, int flags) {
-  const ImageHeader h = readImageHeader(bytes, what);
+// The size limits of seg/image_io.h on a header (before anything is allocated).
+void checkLimits(const ImageHeader& h, const std::string& what) {
   if (h.width <= 0 || h.height <= 0) dataError(what, "image has no pixels");
   const std::uint64_t px = static_cast<std::uint64_t>(h.width) * static_cast<std::uint64_t>(h.height);
+  const std::string size = std::to_string(h.width) + "x" + std::to_string(h.height);
   if (px > kMaxPhotoPixels)
-    dataError(what, std::to_string(h.width) + "x" + std::to_string(h.height) + " image is larger than the " +
-                        std::to_string(kMaxPhotoPixels / 1000000) + " megapixel limit");
+    dataError(what, size + " image is larger than the " + std::to_string(kMaxPhotoPixels / 1000000) +
+                        " megapixel limit");
+  if (h.width > kMaxImageSide || h.height > kMaxImageSide)
+    dataError(what, size + " image is " + (h.width > kMaxImageSide ? "wider" : "taller") + " than the limit of " +
+                        std::to_string(kMaxImageSide) + " pixels per side");
+}
+
+// The stored image turned into the displayed one (EXIF orientation 2..8: mirror, rotate, or both).
+void applyOrientation(cv::Mat& m, int orientation) {
+  if (orientation <= 1 || orientation > 8) return;
+  if (orientation >= 5) cv::transpose(m, m);
+  switch (orientation) {
+    case 2:  // mirrored left-right
+    case 6:  // rotated 90 degrees clockwise for display (transposed, then mirrored)
+      cv::flip(m, m, 1);
+      break;
+    case 3:  // rotated 180 degrees
+    case 7:  // transverse
+      cv::flip(m, m, -1);
+      break;
+    case 4:  // mirrored top-bottom
+    case 8:  // rotated 90 degrees counter-clockwise for display
+      cv::flip(m, m, 0);
+      break;
+    default:  // 5: transposed only
+      break;
+  }
+}
+
+cv::Mat decodeChecked(std::span<const std::uint8_t> bytes, const std::string& what, int flags) {
+  ImageHeader h;
+  JpegEnd jpegEnd = JpegEnd::Complete;
+  if (bytes.size() >= 3 && bytes[0] == 0xFF && bytes[1] == 0xD8 && bytes[2] == 0xFF) {
+    const JpegWalk walk = walkJpeg(bytes, what);
+    h = walk.header;
+    jpegEnd = walk.end;
+  } else {
+    h = readImageHeader(bytes, what);
+  }
+  checkLimits(h, what);
+  switch (jpegEnd) {
+    case JpegEnd::InHeader:
+      dataError(what, "truncated JPEG (the file ends before its image data)");
+    case JpegEnd::InScan:
+      dataError(what, "truncated JPEG (the file ends inside its image data, without the end-of-image marker)");
+    case JpegEnd::NoScan:
+      dataError(what, "JPEG without image data (truncated or corrupt)");
+    default:
+      break;
+  }
   if (h.format == "png") checkPngChunks(bytes, what);
   // OpenCV picks its decoder by signature and tries DICOM (GDCM) before all but BMP: "DICM" at byte 128 makes it
   // hand any of these formats to GDCM, which aborts the process on a malformed file (an assert, found by fuzzing).
   if (bytes.size() >= 132 && std::equal(bytes.begin() + 128, bytes.begin() + 132, "DICM"))
     dataError(what, "has a DICOM signature at byte 128; not decoded as " + h.format);
+  // OpenCV 4.6 reports an OS/2 1.x bitmap's own type as 1-channel, so IMREAD_UNCHANGED turns a colour one grey (a
+  // red scribble stroke would vanish); such a bitmap has no alpha, so colour loses nothing.
+  if (flags == cv::IMREAD_UNCHANGED && h.format == "bmp" && bytes.size() >= 18 && le32(&bytes[14]) == 12)
+    flags = cv::IMREAD_COLOR;
   cv::Mat m;
   try {
     const cv::Mat buf(1, static_cast<int>(bytes.size()), CV_8U, const_cast<std::uint8_t*>(bytes.data()));
     const QuietStderr quiet;
-    m = cv::imdecode(buf, flags);
+    // The orientation is ours to apply (below, for every kind of image alike): OpenCV applies its own reading of
+    // it for some flags only, and the size it decodes must be the stored size checked above.
+    m = cv::imdecode(buf, flags | cv::IMREAD_IGNORE_ORIENTATION);
   } catch (const cv::Exception& e) {
     dataError(what, std::string("cannot decode ") + h.format + " image (" + e.err + ")");
   }
   if (m.empty()) dataError(what, "cannot decode " + h.format + " image (truncated or corrupt)");
   if (m.cols != h.width || m.rows != h.height) dataError(what, "decoded size differs from the header");
+  applyOrientation(m, h.orientation);
   return m;
 }
 
@@ -214,16 +369,45 @@ std::string describe(const fs::path& p) { return p.string(); }
 
 }  // namespace
 
+namespace {
+// The format a file's first bytes announce, or nullptr for none we decode.
+const char* signatureFormat(std::span<const std::uint8_t> b) {
+  if (startsWith(b, "\x89PNG\r\n\x1a\n")) return "png";
+  if (b.size() >= 3 && b[0] == 0xFF && b[1] == 0xD8 && b[2] == 0xFF) return "jpeg";
+  if (startsWith(b, "BM")) return "bmp";
+  if (startsWith(b, "II*\0") || startsWith(b, std::string_view("MM\0*", 4))) return "tiff";
+  if (startsWith(b, "RIFF") && b.size() >= 16 && std::equal(b.begin() + 8, b.begin() + 12, "WEBP")) return "webp";
+  if (b.size() >= 2 && b[0] == 'P' && b[1] >= '1' && b[1] <= '6') return "pnm";
+  return nullptr;
+}
+[[noreturn]] void notAnImage(const std::string& what) {
+  dataError(what, "not an image in a supported format (PNG, JPEG, BMP, TIFF, WebP, PNM)");
+}
+}  // namespace
+
 ImageHeader readImageHeader(std::span<const std::uint8_t> b, const std::string& what) {
   if (b.empty()) dataError(what, "empty file");
+  if (signatureFormat(b) == nullptr) notAnImage(what);
   if (startsWith(b, "\x89PNG\r\n\x1a\n")) {
     if (b.size() < 24 || !std::equal(b.begin() + 12, b.begin() + 16, "IHDR")) dataError(what, "truncated PNG header");
     const std::uint32_t w = be32(&b[16]), h = be32(&b[20]);
     if (w > INT32_MAX || h > INT32_MAX) dataError(what, "PNG image size out of range");
     return {static_cast<int>(w), static_cast<int>(h), "png"};
   }
-  if (b.size() >= 3 && b[0] == 0xFF && b[1] == 0xD8 && b[2] == 0xFF) return jpegHeader(b, what);
+  if (b.size() >= 3 && b[0] == 0xFF && b[1] == 0xD8 && b[2] == 0xFF) return walkJpeg(b, what).header;
   if (startsWith(b, "BM")) {
+    // The DIB header's size says which layout follows, as in OpenCV's reader: 12 bytes is OS/2 1.x's
+    // BITMAPCOREHEADER (unsigned 16-bit width and height), 36 or more BITMAPINFOHEADER and its successors (signed
+    // 32-bit; a negative height is a top-down image). OpenCV decodes no other size.
+    if (b.size() < 18) dataError(what, "truncated BMP header");
+    const std::uint32_t dib = le32(&b[14]);
+    if (dib == 12) {
+      if (b.size() < 22) dataError(what, "truncated BMP header");
+      return {le16(&b[18]), le16(&b[20]), "bmp"};
+    }
+    if (dib < 36)
+      dataError(what, "unsupported BMP variant (a " + std::to_string(dib) +
+                          "-byte DIB header; readable are 12 bytes, OS/2 1.x, and 36 or more, Windows)");
     if (b.size() < 26) dataError(what, "truncated BMP header");
     const std::int32_t w = static_cast<std::int32_t>(le32(&b[18]));
     const std::int32_t h = static_cast<std::int32_t>(le32(&b[22]));
@@ -234,10 +418,13 @@ ImageHeader readImageHeader(std::span<const std::uint8_t> b, const std::string& 
   if (startsWith(b, "RIFF") && b.size() >= 16 && std::equal(b.begin() + 8, b.begin() + 12, "WEBP"))
     return webpHeader(b, what);
   if (b.size() >= 2 && b[0] == 'P' && b[1] >= '1' && b[1] <= '6') return pnmHeader(b, what);
-  dataError(what, "not an image in a supported format (PNG, JPEG, BMP, TIFF, WebP, PNM)");
+  notAnImage(what);
 }
 
-std::vector<std::uint8_t> readFileBytes(const fs::path& path, std::uint64_t maxBytes) {
+namespace {
+
+// Opens a regular file for reading; its size in `size`.
+std::ifstream openRegular(const fs::path& path, std::uint64_t maxBytes, std::uint64_t& size) {
   std::error_code ec;
   const auto st = fs::status(path, ec);
   if (ec || !fs::exists(st)) throw Error(ExitCode::NoInput, describe(path) + ": no such file");
@@ -245,15 +432,70 @@ std::vector<std::uint8_t> readFileBytes(const fs::path& path, std::uint64_t maxB
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(ExitCode::NoInput, describe(path) + ": cannot open for reading");
   in.seekg(0, std::ios::end);
-  const std::streamoff size = in.tellg();
-  if (size < 0) throw Error(ExitCode::NoInput, describe(path) + ": cannot read");
-  if (size == 0) throw Error(ExitCode::DataErr, describe(path) + ": empty file");
-  if (static_cast<std::uint64_t>(size) > maxBytes) throw Error(ExitCode::DataErr, describe(path) + ": file too large");
+  const std::streamoff end = in.tellg();
+  if (end < 0) throw Error(ExitCode::NoInput, describe(path) + ": cannot read");
+  if (end == 0) throw Error(ExitCode::DataErr, describe(path) + ": empty file");
+  size = static_cast<std::uint64_t>(end);
+  if (size > maxBytes)
+    throw Error(ExitCode::DataErr, describe(path) + ": file is larger than the limit of " +
+                                       (maxBytes % (1 << 20) == 0 ? std::to_string(maxBytes >> 20) + " MiB"
+                                                                  : std::to_string(maxBytes) + " bytes") +
+                                       " for an image");
   in.seekg(0);
-  std::vector<std::uint8_t> bytes(static_cast<std::size_t>(size));
-  if (!in.read(reinterpret_cast<char*>(bytes.data()), size))
+  return in;
+}
+
+void readInto(std::ifstream& in, std::uint8_t* out, std::uint64_t n, const fs::path& path) {
+  if (!in.read(reinterpret_cast<char*>(out), static_cast<std::streamsize>(n)))
     throw Error(ExitCode::NoInput, describe(path) + ": read error");
+}
+
+constexpr std::size_t k_imagePrefixBytes = 64 << 10;
+
+}  // namespace
+
+std::vector<std::uint8_t> readFileBytes(const fs::path& path, std::uint64_t maxBytes) {
+  std::uint64_t size = 0;
+  std::ifstream in = openRegular(path, maxBytes, size);
+  std::vector<std::uint8_t> bytes(static_cast<std::size_t>(size));
+  readInto(in, bytes.data(), size, path);
   return bytes;
+}
+
+std::vector<std::uint8_t> readImageFile(const fs::path& path) {
+  std::uint64_t size = 0;
+  std::ifstream in = openRegular(path, kMaxImageFileBytes, size);
+  const std::size_t head = static_cast<std::size_t>(std::min<std::uint64_t>(size, k_imagePrefixBytes));
+  std::vector<std::uint8_t> bytes(head);
+  readInto(in, bytes.data(), head, path);
+  if (head < size) {
+    // The header decides before the rest is read: a file that is no image (readImageHeader's signature check) or
+    // states a size over the limits is refused now. A header that runs past the prefix (JPEG segments can) is
+    // checked on the whole file by the decoder instead.
+    const std::string what = describe(path);
+    if (signatureFormat(bytes) == nullptr) notAnImage(what);
+    std::optional<ImageHeader> h;
+    try {
+      h = readImageHeader(bytes, what);
+    } catch (const Error&) {
+    }
+    if (h) checkLimits(*h, what);
+    bytes.resize(static_cast<std::size_t>(size));
+    readInto(in, bytes.data() + head, size - head, path);
+  }
+  return bytes;
+}
+
+std::optional<ImageHeader> peekImageHeader(const fs::path& path) {
+  try {
+    std::uint64_t size = 0;
+    std::ifstream in = openRegular(path, kMaxImageFileBytes, size);
+    std::vector<std::uint8_t> bytes(static_cast<std::size_t>(std::min<std::uint64_t>(size, k_imagePrefixBytes)));
+    readInto(in, bytes.data(), bytes.size(), path);
+    return readImageHeader(bytes, describe(path));
+  } catch (const Error&) {
+    return std::nullopt;
+  }
 }
 
 Image decodePhoto(std::span<const std::uint8_t> bytes, const std::string& what) {
@@ -264,16 +506,21 @@ Image decodePhoto(std::span<const std::uint8_t> bytes, const std::string& what) 
   return out;
 }
 
-Image loadPhoto(const fs::path& path) { return decodePhoto(readFileBytes(path), describe(path)); }
+Image loadPhoto(const fs::path& path) { return decodePhoto(readImageFile(path), describe(path)); }
 
 LabelMap decodeScribble(std::span<const std::uint8_t> bytes, const std::string& what, int expectWidth,
                         int expectHeight) {
   cv::Mat m = decodeChecked(bytes, what, cv::IMREAD_UNCHANGED);
   if (m.depth() == CV_16U) m.convertTo(m, CV_8U, 1.0 / 257.0);
   if (m.depth() != CV_8U) dataError(what, "scribble must be an 8- or 16-bit image");
-  if (m.cols != expectWidth || m.rows != expectHeight)
-    dataError(what, "scribble is " + std::to_string(m.cols) + "x" + std::to_string(m.rows) + " but the photo is " +
-                        std::to_string(expectWidth) + "x" + std::to_string(expectHeight));
+  if (m.cols != expectWidth || m.rows != expectHeight) {
+    std::string msg = "scribble is " + std::to_string(m.cols) + "x" + std::to_string(m.rows) + " but the photo is " +
+                      std::to_string(expectWidth) + "x" + std::to_string(expectHeight);
+    // The size of a rotated photo as stored: scribbles follow the photo as it is displayed.
+    if (m.cols == expectHeight && m.rows == expectWidth)
+      msg += " as displayed (EXIF orientation applied; draw scribbles on the photo as image viewers show it)";
+    dataError(what, msg);
+  }
   LabelMap out(m.cols, m.rows);
   const int ch = m.channels();
   if (ch != 1 && ch != 3 && ch != 4) dataError(what, "unsupported channel count");
@@ -292,7 +539,7 @@ LabelMap decodeScribble(std::span<const std::uint8_t> bytes, const std::string& 
 }
 
 LabelMap loadScribble(const fs::path& path, int expectWidth, int expectHeight) {
-  return decodeScribble(readFileBytes(path), describe(path), expectWidth, expectHeight);
+  return decodeScribble(readImageFile(path), describe(path), expectWidth, expectHeight);
 }
 
 namespace {
@@ -354,6 +601,6 @@ Mask decodeMask(std::span<const std::uint8_t> bytes, const std::string& what) {
   return out;
 }
 
-Mask loadMask(const fs::path& path) { return decodeMask(readFileBytes(path), describe(path)); }
+Mask loadMask(const fs::path& path) { return decodeMask(readImageFile(path), describe(path)); }
 
 }  // namespace fish::seg

@@ -36,3 +36,8 @@ fish_add_cli_gtest(db_cli_tests db_cli_test.cpp cli)
 # The bad-input catalogue (issue 5): one ctest per case, each a fishmodel child process in its own folder (exit
 # code, message, no signal, the folder byte-identical afterwards).
 fish_add_cli_gtest(bad_input_tests bad_input_test.cpp cli)
+
+# The media catalogue (issue 8: EXIF orientation, truncated JPEGs, renders without threads, GL size limits,
+# strips, OS/2 bitmaps, memory): one ctest per case with its peak RSS checked; it makes its own JPEGs (OpenCV).
+fish_add_cli_gtest(bad_input_media_tests bad_input_media_test.cpp cli)
+target_link_libraries(bad_input_media_tests PRIVATE opencv_core opencv_imgproc opencv_imgcodecs)

@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <string>
 #include <utility>
@@ -119,9 +120,11 @@ inline ChildResult runFishmodel(const std::vector<std::string>& args, const std:
   return runFishmodel(args, scratch, opt);
 }
 
-// Every entry below `dir`, by relative path: a file's bytes, "<folder>" for a folder, "<other>" for anything else.
+// Every entry below `dir`, by relative path: a file's bytes (or what `fileValue` makes of its path, e.g. a hash
+// for large files), "<folder>" for a folder, "<other>" for anything else.
 using FolderSnapshot = std::map<std::string, std::string>;
-inline FolderSnapshot snapshotFolder(const std::filesystem::path& dir) {
+inline FolderSnapshot snapshotFolder(const std::filesystem::path& dir,
+                                     const std::function<std::string(const std::filesystem::path&)>& fileValue = slurp) {
   FolderSnapshot s;
   std::error_code ec;
   for (auto it = std::filesystem::recursive_directory_iterator(dir, ec); !ec && it != decltype(it)();
@@ -132,7 +135,7 @@ inline FolderSnapshot snapshotFolder(const std::filesystem::path& dir) {
     else if (it->is_directory())
       s[rel] = "<folder>";
     else if (it->is_regular_file())
-      s[rel] = slurp(it->path());
+      s[rel] = fileValue(it->path());
     else
       s[rel] = "<other>";
   }

@@ -260,7 +260,7 @@ std::vector<Case> catalogue() {
   c.push_back(photoCase("PhotoZeroBytes", 65, "empty file", "photo.png", ""));
   c.push_back(photoCase("PhotoText", 65, "not an image", "photo.png", "this is not an image at all"));
   c.push_back(photoCase("PhotoTruncatedPng", 65, "cannot decode png image (truncated file)", "photo.png", cut));
-  c.push_back(photoCase("PhotoTruncatedJpeg", 65, "cannot decode jpeg image (truncated or corrupt)", "photo.jpg",
+  c.push_back(photoCase("PhotoTruncatedJpeg", 65, "truncated JPEG (the file ends before its image data)", "photo.jpg",
                         tinyJpeg().substr(0, 200)));
   c.push_back(photoCase("PhotoJpegHeaderOnly", 65, "JPEG without a frame header", "photo.jpg",
                         tinyJpeg().substr(0, 30)));

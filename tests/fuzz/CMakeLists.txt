@@ -39,7 +39,7 @@ fish_add_fuzzer(fuzz_scribble SOURCES fuzz_scribble.cpp LIBS fish_seg fish_geom 
 # projects of the io tests.
 add_executable(fuzz_seeds fuzz_seeds.cpp)
 fish_like_libraries(fuzz_seeds)
-target_link_libraries(fuzz_seeds PRIVATE fish_io fish_seg fish_geom opencv_core opencv_imgcodecs
+target_link_libraries(fuzz_seeds PRIVATE fish_io fish_seg fish_geom opencv_core opencv_imgproc opencv_imgcodecs
   nlohmann_json::nlohmann_json fish_warnings)
-target_include_directories(fuzz_seeds PRIVATE ${PROJECT_SOURCE_DIR}/tests/io)
+target_include_directories(fuzz_seeds PRIVATE ${PROJECT_SOURCE_DIR}/tests/io ${PROJECT_SOURCE_DIR}/tests)
 add_dependencies(fuzz fuzz_seeds)

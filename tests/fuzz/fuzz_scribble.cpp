@@ -1,5 +1,5 @@
-// libFuzzer target: scribble PNGs through fish::seg::decodeScribble, asked for the size the file's own header
-// states (so that decoding gets past the size check; a mismatch is tested too when the header check fails).
+// libFuzzer target: scribble PNGs through fish::seg::decodeScribble, asked for the displayed size the file's own
+// header states (so that decoding gets past the size check; a mismatch is tested too when the header check fails).
 // Contract checked: bad input throws fish::Error(DataErr) and nothing else; a decoded label map has the size asked
 // for and only the three labels.
 #include <cstdint>
@@ -14,8 +14,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   int w = 16, h = 16;
   try {
     const fish::seg::ImageHeader header = fish::seg::readImageHeader(bytes, "fuzz-scribble");
-    w = header.width;
-    h = header.height;
+    w = header.displayWidth();
+    h = header.displayHeight();
   } catch (const fish::Error& e) {
     fish::fuzz::expectDataError(e);
   }

@@ -18,6 +18,7 @@
 #include "io_test_model.h"
 #include "io_test_project.h"
 #include "seg/image_io.h"
+#include "support/test_images.h"
 
 namespace fs = std::filesystem;
 
@@ -135,6 +136,12 @@ int main(int argc, char** argv) {
     encodeTo(photo / "lossless.webp", ".webp", picture(6, 4, CV_8UC4), {cv::IMWRITE_WEBP_QUALITY, 101});
     encodeTo(photo / "rgb.ppm", ".ppm", picture(4, 3, CV_8UC3));
     encodeTo(photo / "gray.pgm", ".pgm", picture(4, 3, CV_8UC1));
+    // EXIF orientations (both byte orders) and OS/2 1.x bitmaps (issue 8).
+    const fish::Image small = fish::test::asymmetricPicture(10, 6);
+    writeFile(photo / "exif6.jpg", fish::test::withExifOrientation(fish::test::encodeJpeg(small, 60), 6));
+    writeFile(photo / "exif3_be.jpg", fish::test::withExifOrientation(fish::test::encodeJpeg(small, 60), 3, true));
+    writeFile(photo / "os2.bmp", fish::test::os2Bmp(small));
+    writeFile(photo / "os2_palette.bmp", fish::test::os2Bmp(small, true));
 
     const fs::path scr = out / "scribble";
     writeFile(scr / "labels.png", fish::seg::encodeScribble(scribble(12, 8)));
@@ -144,6 +151,11 @@ int main(int argc, char** argv) {
     encodeTo(scr / "rgb.png", ".png", rgb);
     encodeTo(scr / "rgba16.png", ".png", picture(4, 4, CV_16UC4));
     encodeTo(scr / "gray.png", ".png", picture(3, 3, CV_8UC1));
+    fish::Image strokes(7, 5, 3, 0);
+    strokes.at(1, 1)[0] = 255;
+    strokes.at(5, 3)[2] = 255;
+    writeFile(scr / "exif8.jpg", fish::test::withExifOrientation(fish::test::encodeJpeg(strokes, 90), 8));
+    writeFile(scr / "os2.bmp", fish::test::os2Bmp(strokes));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "fuzz_seeds: %s\n", e.what());
     return 70;

@@ -79,6 +79,9 @@ TEST(FuzzRegression, Photo) {
   forEachRegression("photo", [](const std::string& bytes) {
     const fish::Image photo = fish::seg::decodePhoto(bytesOf(bytes), "regression-photo");
     EXPECT_EQ(photo.channels, 3);
+    const fish::seg::ImageHeader h = fish::seg::readImageHeader(bytesOf(bytes), "regression-photo");
+    EXPECT_EQ(photo.width, h.displayWidth());
+    EXPECT_EQ(photo.height, h.displayHeight());
   });
 }
 
@@ -106,8 +109,10 @@ TEST(FuzzRegression, PhotoHeaderRefusesOutOfMemoryInputs) {
 TEST(FuzzRegression, Scribble) {
   forEachRegression("scribble", [](const std::string& bytes) {
     const fish::seg::ImageHeader h = fish::seg::readImageHeader(bytesOf(bytes), "regression-scribble");
-    const fish::LabelMap labels = fish::seg::decodeScribble(bytesOf(bytes), "regression-scribble", h.width, h.height);
-    EXPECT_EQ(labels.width, h.width);
+    const fish::LabelMap labels =
+        fish::seg::decodeScribble(bytesOf(bytes), "regression-scribble", h.displayWidth(), h.displayHeight());
+    EXPECT_EQ(labels.width, h.displayWidth());
+    EXPECT_EQ(labels.height, h.displayHeight());
   });
 }
 

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <fstream>
 #include <limits>
 #include <random>
 #include <string>
@@ -16,6 +17,7 @@
 #include "geom/model_builder.h"
 #include "io_test_model.h"
 #include "io_test_util.h"
+#include "support/test_support.h"
 #include "seg/image_io.h"
 
 namespace fish::io {
@@ -23,6 +25,7 @@ namespace {
 
 using json = nlohmann::json;
 using namespace test;
+using fish::test::expectError;
 
 std::string toString(const std::vector<std::uint8_t>& v) { return std::string(v.begin(), v.end()); }
 
@@ -713,6 +716,94 @@ TEST(ModelFileSave, RefusedModelKeepsThePreviousFile) {
     EXPECT_EQ(e.code(), ExitCode::Software) << e.what();
   }
   EXPECT_EQ(readText(path), builtGlb());
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Limits (issue 8): the GL side limit, the texture memory budget, and files judged by their first bytes.
+
+int textureCount(const FishModel& m) {
+  int n = m.bodyTexture.empty() ? 0 : 1;
+  for (const FinModel& f : m.fins) n += f.texture.empty() ? 0 : 1;
+  return n;
+}
+
+TEST(ModelFileLimits, PhotoSidesOverTheGlLimitAreRefused) {
+  expectBroken(withJson([](json& d) { fishmodel(d)["photo"]["width"] = 16385; }),
+               "asset.extras.fishmodel.photo.width must be an integer in 1..16384, got 16385");
+  expectBroken(withJson([](json& d) { fishmodel(d)["photo"]["height"] = 50000; }),
+               "asset.extras.fishmodel.photo.height must be an integer in 1..16384, got 50000");
+}
+
+TEST(ModelFileLimits, TextureBudgetIsCheckedOnTheDeclaredSizeBeforeDecoding) {
+  const int n = textureCount(builtModel());
+  ASSERT_GE(n, 3);
+  // n photo-size RGBA textures: the largest square photo within 512 MiB, and the next size up.
+  int side = 1;
+  while (std::uint64_t(side + 1) * std::uint64_t(side + 1) * 4 * std::uint64_t(n) <= kMaxModelTextureBytes) ++side;
+  const std::uint64_t over = std::uint64_t(side + 1) * std::uint64_t(side + 1) * 4 * std::uint64_t(n);
+  expectBroken(withJson([&](json& d) { fishmodel(d)["photo"] = {{"width", side + 1}, {"height", side + 1}}; }),
+               std::to_string(n) + " textures of " + std::to_string(side + 1) + "x" + std::to_string(side + 1) +
+                   " take " + std::to_string((over + (1 << 20) - 1) >> 20) +
+                   " MiB decoded (photo-size RGBA each), more than the limit of 512 MiB per model");
+  // Textures set to "none" do not count: n - 1 of them, at the first size they do not fit.
+  int side2 = side;
+  while (std::uint64_t(side2) * std::uint64_t(side2) * 4 * std::uint64_t(n - 1) <= kMaxModelTextureBytes) ++side2;
+  expectBroken(withJson([&](json& d) {
+                 fishmodel(d)["photo"] = {{"width", side2}, {"height", side2}};
+                 fishmodel(d)["body"]["texture"] = "none";
+               }),
+               std::to_string(n - 1) + " textures of " + std::to_string(side2) + "x" + std::to_string(side2));
+  checkModelTextureBudget(side, side, static_cast<std::size_t>(n), "m");
+  expectError([&] { checkModelTextureBudget(side + 1, side + 1, static_cast<std::size_t>(n), "m"); },
+              ExitCode::DataErr, "m: " + std::to_string(n) + " textures of");
+  checkModelTextureBudget(7071, 7071, 2, "two 50-megapixel textures fit");
+  expectError([] { checkModelTextureBudget(7071, 7071, 3, "m"); }, ExitCode::DataErr, "3 textures of 7071x7071 take 573 MiB");
+}
+
+TEST(ModelFileLimits, WriterRefusesTexturesOverTheBudget) {
+  // Two 9000 x 8000 textures (550 MiB): the budget is checked first, so their pixel buffers need not be real.
+  FishModel m = builtModel();
+  m.photoWidth = 9000;
+  m.photoHeight = 8000;
+  auto claimed = [] {
+    Image t;
+    t.width = 9000;
+    t.height = 8000;
+    t.channels = 4;
+    t.pixels = {0};
+    return t;
+  };
+  m.bodyTexture = claimed();
+  for (FinModel& f : m.fins) f.texture = Image();
+  m.fins[0].texture = claimed();
+  try {
+    encodeModelGlb(m, bodyMesh(builtModel()), {});
+    ADD_FAILURE() << "saved";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ExitCode::DataErr) << e.what();
+    EXPECT_NE(std::string(e.what()).find("cannot save model: 2 textures of 9000x8000 take 550 MiB"), std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(ModelFileLimits, LargeFilesAreJudgedByTheirGlbHeader) {
+  ScratchDir dir;
+  auto sparse = [&](const std::string& name, const std::string& head, std::uintmax_t size) {
+    std::ofstream(dir / name, std::ios::binary) << head;
+    std::filesystem::resize_file(dir / name, size);
+    return dir / name;
+  };
+  expectError([&] { loadModel(sparse("junk.glb", "JUNKJUNKJUNKJUNK", 100 << 20)); }, ExitCode::DataErr,
+              "not a glTF binary (.glb) file: the magic is \"JUNK\"");
+  expectError([&] { loadModel(sparse("v1.glb", std::string("glTF\x01\0\0\0\x0c\0\0\0", 12), 100 << 20)); },
+              ExitCode::DataErr, "GLB version 1 is not supported");
+  expectError([&] { loadModel(sparse("len.glb", std::string("glTF\x02\0\0\0\x0c\0\0\0", 12), 100 << 20)); },
+              ExitCode::DataErr, "the GLB header says 12 bytes, but the file has 104857600 (data after the end)");
+  expectError([&] { loadModel(sparse("short.glb", "glTF\x02", 5)); }, ExitCode::DataErr,
+              "truncated: 5 bytes, shorter than the 12-byte GLB header");
+  // A whole, valid file still loads through the same path.
+  std::ofstream(dir / "ok.glb", std::ios::binary) << builtGlb();
+  EXPECT_TRUE(loadModel(dir / "ok.glb") == builtModel());
 }
 
 }  // namespace

@@ -4,6 +4,8 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <filesystem>
+#include <functional>
 #include <limits>
 #include <random>
 #include <string>
@@ -16,6 +18,7 @@
 #include "io/sha256.h"
 #include "io_test_project.h"
 #include "io_test_util.h"
+#include "support/test_support.h"
 #include "seg/image_io.h"
 
 namespace fish::io {
@@ -24,6 +27,7 @@ namespace {
 using json = nlohmann::json;
 using test::makeFullProject;
 using test::ScratchDir;
+using fish::test::expectError;
 
 // The parse error for `text`: must be a DataErr whose single-line message names the file and contains `needle`.
 void expectDataErr(const std::string& text, const std::string& needle) {
@@ -284,9 +288,12 @@ TEST(ProjectFileMalformed, PhotoFields) {
   j["photo"]["width"] = 1e12;
   expectDataErr(j.dump(), "photo.width must be an integer");
   j = validJson();
-  j["photo"]["width"] = 100000;
-  j["photo"]["height"] = 100000;
-  expectDataErr(j.dump(), "pixels");
+  j["photo"]["width"] = 10000;  // each side within 16384, together 100 megapixels
+  j["photo"]["height"] = 10000;
+  expectDataErr(j.dump(), "photo is 10000x10000, more than 50000000 pixels");
+  j["photo"]["width"] = 16385;  // a side GL cannot draw as a texture
+  j["photo"]["height"] = 2;
+  expectDataErr(j.dump(), "photo.width must be an integer in 1..16384, got 16385");
   // A valid, correctly hashed photo that is not RGB.
   j = validJson();
   auto rgba = seg::encodePng(Image(test::k_photoW, test::k_photoH, 4, 200));
@@ -491,19 +498,103 @@ TEST(ProjectFileLoad, MissingFileIsNoInput) {
   }
 }
 
-TEST(ProjectFileLoad, FileLargerThanOneGibIsRefused) {
+TEST(ProjectFileLoad, FileLargerThanTheLimitIsRefused) {
   ScratchDir dir;
   const auto path = dir / "huge.fishproj";
   int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   ASSERT_GE(fd, 0);
-  ASSERT_EQ(::ftruncate(fd, (off_t{1} << 30) + 1), 0);  // sparse: costs no disk space
+  ASSERT_EQ(::ftruncate(fd, static_cast<off_t>(kMaxProjectFileBytes) + 1), 0);  // sparse: costs no disk space
   ::close(fd);
   try {
     loadProject(path);
     ADD_FAILURE();
   } catch (const Error& e) {
     EXPECT_EQ(e.code(), ExitCode::DataErr);
-    EXPECT_NE(std::string(e.what()).find("larger than"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("larger than the limit of 268435456 bytes"), std::string::npos) << e.what();
+  }
+}
+
+// A long file is judged by its first 4 KiB where they decide (a syntax error inside them, a top level that is not
+// an object): the message is the one the whole file would give. Where they do not decide, the whole file is read.
+TEST(ProjectFileLoad, LongFilesAreJudgedByTheirFirstBytes) {
+  ScratchDir dir;
+  auto longFile = [&](const std::string& name, const std::string& head) {
+    const auto path = dir / name;
+    test::writeText(path, head);
+    std::filesystem::resize_file(path, 64 << 20);  // zeros after the head: a hole
+    return path;
+  };
+  auto message = [](const std::function<void()>& f) {
+    try {
+      f();
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ExitCode::DataErr) << e.what();
+      return std::string(e.what());
+    }
+    ADD_FAILURE() << "no error";
+    return std::string();
+  };
+  const std::string bad = "{\"format\": fishmodel";
+  const auto path = longFile("early.fishproj", bad);
+  const std::string early = message([&] { loadProject(path); });
+  EXPECT_EQ(early, message([&] { parseProject(bad + std::string(4096, ' ') + "}", path.string()); }));
+  EXPECT_NE(early.find("not valid JSON at format"), std::string::npos) << early;
+  const auto array = longFile("array.fishproj", "  [1, 2, 3]");
+  EXPECT_EQ(message([&] { loadProject(array); }), array.string() + ": is not a project file (the top level is not a JSON object)");
+  // A valid start: the zeros after it are the error, found in the whole file.
+  const std::string start = serializeProject(makeFullProject()).substr(0, 100);
+  const auto valid = longFile("valid_start.fishproj", start);
+  EXPECT_NE(message([&] { loadProject(valid); }).find("not valid JSON"), std::string::npos);
+  // A short file is parsed whole as before.
+  test::writeText(dir / "short.fishproj", "  [1]");
+  EXPECT_NE(message([&] { loadProject(dir / "short.fishproj"); }).find("the top level is not a JSON object"), std::string::npos);
+}
+
+// The memory budget: every image a project holds, at the photo's size, counted before any is decoded.
+TEST(ProjectFileLimits, ImageBudgetIsCheckedOnTheDeclaredSizes) {
+  // 7 parts x (labels 1 + mask 1 + texture 4) + photo 3 = 45 bytes per pixel: 5000 x 4800 is 1030 MiB.
+  json j = validJson();
+  j["photo"]["width"] = 5000;
+  j["photo"]["height"] = 4800;
+  expectDataErr(j.dump(), "its images take 1030 MiB decoded (a 5000x4800 photo and part images of 42 bytes per pixel), "
+                          "more than the limit of 1024 MiB per project");
+  // Fewer part images fit: without the textures it is 24 + 3 bytes per pixel; the next error is the real size.
+  for (auto& [name, part] : j["parts"].items()) part.erase("texture");
+  expectDataErr(j.dump(), "photo.png is 24x16, expected 5000x4800");
+  // Nulls and missing parts count as nothing.
+  j = validJson();
+  j["photo"]["width"] = 7000;
+  j["photo"]["height"] = 7000;
+  for (const char* p : {"dorsal", "adipose", "caudal", "anal", "pelvic", "pectoral"}) j["parts"].erase(p);
+  j["parts"]["body"]["texture"] = nullptr;
+  expectDataErr(j.dump(), "photo.png is 24x16, expected 7000x7000");  // 3 + 2 bytes per pixel: 234 MiB
+  checkProjectImageBudget(4800, 4800, 42, "fits");
+  expectError([] { checkProjectImageBudget(5000, 4800, 42, "p"); }, ExitCode::DataErr, "p: its images take 1030 MiB");
+}
+
+TEST(ProjectFileLimits, SerializeRefusesProjectsOverTheBudget) {
+  // Seven fully segmented parts of a 6000 x 5000 photo: 3 + 7 x 6 = 45 bytes per pixel, 1288 MiB. The budget is
+  // checked before anything else, on the sizes alone, so the images here only claim their sizes.
+  Project p;
+  p.photo.width = 6000;
+  p.photo.height = 5000;
+  p.photo.channels = 3;
+  p.photo.pixels = {0};
+  for (Part part : kAllParts) {
+    PartState& s = p.part(part);
+    s.baseLabels.width = s.mask.width = 6000;
+    s.baseLabels.height = s.mask.height = 5000;
+    s.texture = p.photo;
+    s.texture.channels = 4;
+  }
+  try {
+    serializeProject(p);
+    ADD_FAILURE() << "saved";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ExitCode::DataErr) << e.what();
+    EXPECT_EQ(std::string(e.what()),
+              "cannot save project: its images take 1288 MiB decoded (a 6000x5000 photo and part images of 42 bytes "
+              "per pixel), more than the limit of 1024 MiB per project");
   }
 }
 

@@ -1,6 +1,7 @@
+# image_io_test encodes its own JPEGs (tests/support/test_images.h): OpenCV directly.
 fish_add_gtest(seg_tests
   SOURCES image_io_test.cpp grabcut_test.cpp dataset_test.cpp
-  LIBS fish_seg fish_geom
+  LIBS fish_seg fish_geom opencv_core opencv_imgproc opencv_imgcodecs
   LABELS seg)
 
 add_executable(seg_bench seg_bench.cpp)
