@@ -4,7 +4,9 @@
 #include <array>
 #include <cmath>
 #include <deque>
+#include <functional>
 #include <string>
+#include <string_view>
 
 #include <glm/geometric.hpp>
 #include <glm/mat3x3.hpp>
@@ -119,11 +121,17 @@ Image padColors(const Image& rgba) {
   const int w = out.width, h = out.height;
   std::vector<std::uint8_t> done(static_cast<std::size_t>(w) * h, 0);
   std::deque<int> queue;
-  for (int i = 0; i < w * h; ++i)
-    if (out.pixels[std::size_t(i) * 4 + 3] > 0) {
-      done[std::size_t(i)] = 1;
+  auto opaque = [&](int x, int y) { return out.pixels[(std::size_t(y) * w + x) * 4 + 3] > 0; };
+  for (int i = 0; i < w * h; ++i) {
+    const int x = i % w, y = i / w;
+    if (!opaque(x, y)) continue;
+    done[std::size_t(i)] = 1;
+    // Only opaque texels next to a transparent one start the flood (in the same order as all of them would: the
+    // others have no neighbour left to give a colour to), so the queue holds a boundary, not the whole image.
+    if ((x > 0 && !opaque(x - 1, y)) || (x + 1 < w && !opaque(x + 1, y)) || (y > 0 && !opaque(x, y - 1)) ||
+        (y + 1 < h && !opaque(x, y + 1)))
       queue.push_back(i);
-    }
+  }
   if (queue.empty()) return out;
   while (!queue.empty()) {
     const int i = queue.front();
@@ -250,9 +258,22 @@ struct GeometryBuffers {
   }
 };
 
-// A texture and the pixels it was last given (to skip unchanged re-uploads).
+// What a texture was last made from, to skip unchanged re-uploads: the size and a 64-bit hash of the pixels
+// rather than a copy of them (a model's textures are photo-size, up to io::kMaxModelTextureBytes in all, and a
+// copy of each doubled what rendering a model holds).
+struct PixelsKey {
+  int width = 0, height = 0, channels = 0;
+  std::size_t hash = 0;
+  static PixelsKey of(const Image& image) {
+    const std::string_view bytes(reinterpret_cast<const char*>(image.pixels.data()), image.pixels.size());
+    return {image.width, image.height, image.channels, std::hash<std::string_view>{}(bytes)};
+  }
+  bool operator==(const PixelsKey&) const = default;
+};
+
+// A texture and what it was last given.
 struct TextureSlot {
-  Image source;
+  PixelsKey source;
   Texture2D texture;
   bool present() const { return !texture.empty(); }
 };
@@ -278,9 +299,10 @@ struct ModelRenderer::Impl {
   std::vector<GLsizei> curveCounts;
 
   void setTexture(TextureSlot& slot, const Image& image, const std::string& what) {
-    if (image == slot.source && (slot.present() || image.empty())) return;
+    const PixelsKey key = PixelsKey::of(image);
+    if (key == slot.source && (slot.present() || image.empty())) return;
     if (image.empty()) {
-      slot.source = Image();
+      slot.source = key;
       slot.texture = Texture2D();
       return;
     }
@@ -313,7 +335,7 @@ struct ModelRenderer::Impl {
     }
     slot.texture.upload(GL_RGBA, GL_UNSIGNED_BYTE, rgba.pixels.data());
     slot.texture.generateMipmaps();
-    slot.source = image;
+    slot.source = key;
     ++textureUploads;
   }
 

@@ -48,8 +48,9 @@ inline constexpr std::uint64_t kMaxModelFileBytes = std::uint64_t{256} << 20;  /
 // Memory budget of a model's textures as decoded: each textured part (body, fins) holds a photo-size RGBA image
 // (4 bytes per photo pixel), whatever its crop in the file. Checked on the declared sizes before any texture is
 // decoded, when saving (so every file written loads) and by `build` before it segments: 7 textured parts fit up
-// to a 19-megapixel photo, one up to the 50 MP photo limit. Rendering a model takes about 4 more bytes per texel.
-inline constexpr std::uint64_t kMaxModelTextureBytes = std::uint64_t{512} << 20;  // 512 MiB
+// to a 14-megapixel photo, two at the 50 MP photo limit. `render` holds about 3.2 times this (the textures, their
+// mipmapped GL copies and one being prepared): about 1.3 GB at the budget.
+inline constexpr std::uint64_t kMaxModelTextureBytes = std::uint64_t{384} << 20;  // 384 MiB
 
 // DataErr "<what>: N textures of WxH take M MiB decoded, more than the limit of ..." when `textures` photo-size
 // RGBA textures of a width x height photo are over kMaxModelTextureBytes.

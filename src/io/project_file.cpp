@@ -282,11 +282,11 @@ class ProjectReader : private JsonFields {
     std::uint64_t perPixel = 0;
     const auto parts = root.find("parts");
     if (parts != root.end() && parts->is_object())
-      for (const auto& [key, value] : parts->items()) {
-        if (!value.is_object()) continue;
-        auto has = [&](const char* field) {
-          const auto it = value.find(field);
-          return it != value.end() && it->is_string();
+      for (const json& part : *parts) {
+        if (!part.is_object()) continue;
+        auto has = [&part](const char* field) {
+          const auto it = part.find(field);
+          return it != part.end() && it->is_string();
         };
         perPixel += (has("base_labels") ? k_labelBytes : 0) + (has("mask") ? k_maskBytes : 0) +
                     (has("texture") ? k_textureBytes : 0);

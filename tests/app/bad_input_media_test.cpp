@@ -504,13 +504,13 @@ std::vector<Case> catalogue() {
   // that are not what they should be are refused from their first bytes. ----
   {
     const int textures = texturedParts(builtModel());
-    // 7000 x 7000 is within the 50 MP photo limit, but its textures (photo-size RGBA each) are not within 512 MiB.
+    // 7000 x 7000 is within the 50 MP photo limit, but its textures (photo-size RGBA each) are not within 384 MiB.
     c.push_back({"ModelTexturesOverTheBudget", 65,
                  std::to_string(textures) + " textures of 7000x7000 take " + mib(textures * 7000ull * 7000 * 4) +
                      " MiB decoded",
                  {"render", "@m.glb", "-o", "@out.png", "--size", "64x64"},
                  files({{"m.glb", glbWithPhoto(7000, 7000)}, {"out.png", "previous picture"}})});
-    c.push_back({"ModelTexturesOverTheBudgetInTheDatabase", 65, "more than the limit of 512 MiB per model",
+    c.push_back({"ModelTexturesOverTheBudgetInTheDatabase", 65, "more than the limit of 384 MiB per model",
                  {"db", "add", "@m.glb", "--db", "@db"}, withDb({{"m.glb", glbWithPhoto(7071, 7071)}})});
     c.push_back({"ModelTexturesOverTheBudgetInAFit", 65, "database model 'c'",
                  {"fit", "--db", "@db", "--target", "@t.png", "-o", "@o.glb"},

@@ -6,7 +6,8 @@
 #   checked by screenshots taken with system tools. It starts its own Xvfb (a free display via -displayfd).
 # One label each: fish_add_gtest passes LABELS through gtest_discover_tests' PROPERTIES, where a second label would
 # be read as a property name.
-fish_add_gtest(editor_document_test SOURCES document_test.cpp LIBS fish_editor_model fish_seg fish_io LABELS editor)
+fish_add_gtest(editor_document_test SOURCES document_test.cpp
+  LIBS fish_editor_model fish_seg fish_io opencv_core opencv_imgproc opencv_imgcodecs LABELS editor)
 fish_add_gtest(editor_autosave_controller_test SOURCES autosave_controller_test.cpp
   LIBS fish_editor_model fish_seg fish_io LABELS editor)
 fish_add_gtest(editor_headless_test SOURCES headless_test.cpp LIBS fish_editor fish_seg fish_io fish_gl LABELS gl)

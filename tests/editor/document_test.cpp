@@ -18,6 +18,7 @@
 #include "io/model_file.h"
 #include "io/project_file.h"
 #include "seg/image_io.h"
+#include "support/test_images.h"
 #include "support/test_support.h"
 
 namespace fish::editor {
@@ -302,6 +303,35 @@ TEST(Document, ExportThenImportScribbleRoundTrips) {
   EXPECT_TRUE(d.project().part(Part::Pelvic).strokes.empty());
   d.undo();
   EXPECT_FALSE(d.project().part(Part::Pelvic).hasMarks());
+}
+
+// The editor opens photos and imports scribbles through the same decoder as the command line, so a rotated JPEG
+// is shown as displayed and takes scribbles in that frame (issue 8): checked here on the Document itself.
+TEST(Document, RotatedJpegOpensAsDisplayedAndTakesDisplayedScribbles) {
+  const fs::path dir = tempDir("exif");
+  const Image stored = test::asymmetricPicture(30, 20);
+  const std::string plain = test::encodeJpeg(stored);
+  test::writeBytes(dir / "plain.jpg", plain);
+  test::writeBytes(dir / "rotated.jpg", test::withExifOrientation(plain, 6));
+  Document d;
+  d.openPhotoFile(dir / "plain.jpg");
+  const Image storedDecoded = d.project().photo;
+  d.openPhotoFile(dir / "rotated.jpg");
+  EXPECT_EQ(d.project().photo, test::displayedImage(storedDecoded, 6));
+  LabelMap shown(20, 30);
+  shown.set(3, 25, Label::Foreground);
+  auto writeScribble = [](const fs::path& path, const LabelMap& l) {
+    const std::vector<std::uint8_t> png = seg::encodeScribble(l);
+    test::writeBytes(path, std::string(png.begin(), png.end()));
+  };
+  writeScribble(dir / "shown.png", shown);
+  d.importScribbleFile(Part::Body, dir / "shown.png");
+  EXPECT_EQ(d.project().labels(Part::Body), shown);
+  LabelMap sensor(30, 20);
+  writeScribble(dir / "sensor.png", sensor);
+  test::expectError([&] { d.importScribbleFile(Part::Dorsal, dir / "sensor.png"); }, ExitCode::DataErr,
+                    "scribble is 30x20 but the photo is 20x30 as displayed");
+  EXPECT_FALSE(d.project().part(Part::Dorsal).hasMarks());
 }
 
 // --- the GrabCut job runner (real GrabCut on the bundled sample; no UI)

@@ -38,7 +38,8 @@ std::span<const std::uint8_t> bytesOf(const std::string& s) {
   return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
 }
 
-// Runs `load` on every regression file of `target`; it returns normally or throws fish::Error(DataErr).
+// Runs `load` on every regression file of `target`; it returns normally or throws fish::Error(DataErr), and a file
+// named valid-* (a seed kept as a known good input) must load.
 template <class F>
 void forEachRegression(const std::string& target, F&& load) {
   const std::vector<fs::path> files = regressionFiles(target);
@@ -47,8 +48,17 @@ void forEachRegression(const std::string& target, F&& load) {
   for (const fs::path& file : files) {
     SCOPED_TRACE(file.string());
     const std::string bytes = fish::test::slurp(file);
-    const ExitCode code = fish::test::codeOf([&] { load(bytes); });
+    std::string message;
+    const ExitCode code = fish::test::codeOf([&] {
+      try {
+        load(bytes);
+      } catch (const fish::Error& e) {
+        message = e.what();
+        throw;
+      }
+    });
     EXPECT_TRUE(code == ExitCode::Ok || code == ExitCode::DataErr) << "exit status " << static_cast<int>(code);
+    if (file.filename().string().rfind("valid-", 0) == 0) EXPECT_EQ(code, ExitCode::Ok) << message;
   }
 }
 

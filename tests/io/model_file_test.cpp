@@ -737,14 +737,14 @@ TEST(ModelFileLimits, PhotoSidesOverTheGlLimitAreRefused) {
 TEST(ModelFileLimits, TextureBudgetIsCheckedOnTheDeclaredSizeBeforeDecoding) {
   const int n = textureCount(builtModel());
   ASSERT_GE(n, 3);
-  // n photo-size RGBA textures: the largest square photo within 512 MiB, and the next size up.
+  // n photo-size RGBA textures: the largest square photo within 384 MiB, and the next size up.
   int side = 1;
   while (std::uint64_t(side + 1) * std::uint64_t(side + 1) * 4 * std::uint64_t(n) <= kMaxModelTextureBytes) ++side;
   const std::uint64_t over = std::uint64_t(side + 1) * std::uint64_t(side + 1) * 4 * std::uint64_t(n);
   expectBroken(withJson([&](json& d) { fishmodel(d)["photo"] = {{"width", side + 1}, {"height", side + 1}}; }),
                std::to_string(n) + " textures of " + std::to_string(side + 1) + "x" + std::to_string(side + 1) +
                    " take " + std::to_string((over + (1 << 20) - 1) >> 20) +
-                   " MiB decoded (photo-size RGBA each), more than the limit of 512 MiB per model");
+                   " MiB decoded (photo-size RGBA each), more than the limit of 384 MiB per model");
   // Textures set to "none" do not count: n - 1 of them, at the first size they do not fit.
   int side2 = side;
   while (std::uint64_t(side2) * std::uint64_t(side2) * 4 * std::uint64_t(n - 1) <= kMaxModelTextureBytes) ++side2;
