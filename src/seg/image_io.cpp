@@ -70,8 +70,8 @@ int exifOrientation(std::span<const std::uint8_t> p) {
 // Where a JPEG's marker walk ended.
 enum class JpegEnd {
   Complete,  // at the end-of-image marker after at least one scan
-  InHeader,  // the file ends among the marker segments (before or between scans)
-  InScan,    // the file ends inside entropy-coded scan data: cut off, or only its end-of-image marker missing
+  InHeader,  // the file ends among the marker segments before the first scan
+  InScan,    // the file ends inside or after scan data (cut off, or only its end-of-image marker missing)
   NoScan,    // an end-of-image marker before any scan
   Corrupt,   // a segment length libjpeg refuses as well: left to the decoder to report
 };
@@ -100,13 +100,13 @@ JpegWalk walkJpeg(std::span<const std::uint8_t> b, const std::string& what) {
   };
   std::size_t i = 2;
   for (;;) {
-    if (i >= b.size()) return done(JpegEnd::InHeader);
+    if (i >= b.size()) return done(scanned ? JpegEnd::InScan : JpegEnd::InHeader);
     if (b[i] != 0xFF) {
       if (!sof) dataError(what, "corrupt JPEG header");
       while (i < b.size() && b[i] != 0xFF) ++i;  // libjpeg skips them (a "corrupt data" warning)
       continue;
     }
-    if (i + 1 >= b.size()) return done(JpegEnd::InHeader);
+    if (i + 1 >= b.size()) return done(scanned ? JpegEnd::InScan : JpegEnd::InHeader);
     const std::uint8_t m = b[i + 1];
     if (m == 0xFF) {  // fill byte
       ++i;
@@ -127,7 +127,7 @@ JpegWalk walkJpeg(std::span<const std::uint8_t> b, const std::string& what) {
       i += 2;
       continue;
     }
-    if (i + 4 > b.size()) return done(JpegEnd::InHeader);
+    if (i + 4 > b.size()) return done(scanned ? JpegEnd::InScan : JpegEnd::InHeader);
     const std::size_t len = be16(&b[i + 2]);
     if (len < 2) {
       if (!sof) dataError(what, "corrupt JPEG header");

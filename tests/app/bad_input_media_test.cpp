@@ -351,7 +351,8 @@ std::vector<Case> catalogue() {
     c.push_back({"JpegCutFitTarget", 65, "truncated JPEG", {"fit", "--db", "@db", "--target", "@t.jpg", "-o", "@o.glb"},
                  withDb({{"t.jpg", target.substr(0, target.size() - 20)}, {"o.glb", "old"}})});
     const std::string progressive = test::encodeJpeg(blobPicture(), 90, {cv::IMWRITE_JPEG_PROGRESSIVE, 1});
-    c.push_back({"JpegProgressiveCutBetweenScans", 65, "truncated JPEG", segmentArgs("@photo.jpg"),
+    c.push_back({"JpegProgressiveCutBetweenScans", 65, "truncated JPEG (the file ends inside its image data",
+                 segmentArgs("@photo.jpg"),
                  files({{"photo.jpg", progressive.substr(0, progressive.rfind("\xff\xda"))},
                         {"s.png", displayedScribble(1)}})});
     c.push_back({"JpegWithBytesAfterItsEnd", 0, "\"name\":\"body\"", segmentArgs("@photo.jpg"),
