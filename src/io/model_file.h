@@ -70,8 +70,10 @@ std::vector<std::uint8_t> encodeModelGlb(const FishModel& model, const MeshData&
 // deep and 1e6 values, at most 4096 of each glTF object kind); URIs (none or data: only, so no file is ever
 // opened) and the buffer/bufferView ranges tinygltf reads while loading; then, after tinygltf has parsed it, every
 // index and byte range, component types and counts, finite float data and indices inside their vertices; last
-// the fishmodel extras (every field present and typed, finite, counts matching the params, params in the ranges
-// of fish::checkParams, version 1) and the textures (PNG headers checked before decoding by fish::seg).
+// the fishmodel extras (every field present and typed, finite, the photo within the image limits of
+// seg/image_io.h, the textures it declares within kMaxModelTextureBytes before any is decoded, counts matching the
+// params, params in the ranges of fish::checkParams, version 1) and the textures (PNG headers checked before
+// decoding by fish::seg).
 FishModel decodeModelGlb(std::span<const std::uint8_t> bytes, const std::string& what);
 
 // Computes the meshes (fish::bodyMesh, fish::finMeshes) and writes the file atomically: the old file stays intact
@@ -82,7 +84,8 @@ void saveModel(const FishModel& model, const MeshData& body, const std::vector<F
                const std::filesystem::path& path);
 
 // NoInput when the file is missing, not a regular file or unreadable; DataErr when it is larger than
-// kMaxModelFileBytes or is not a valid fishmodel .glb (see decodeModelGlb).
+// kMaxModelFileBytes or is not a valid fishmodel .glb (see decodeModelGlb; a file whose 12-byte GLB header is
+// wrong is refused after reading its first 4 KiB).
 FishModel loadModel(const std::filesystem::path& path);
 
 }  // namespace fish::io
