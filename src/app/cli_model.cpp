@@ -214,7 +214,11 @@ nlohmann::json buildCommand(std::span<const std::string_view> args) {
   const BuildArgs a = parseBuild(args);
   checkOutputFile(a.out, segmentationInputs(a.input));
 
+  // Every part becomes a photo-size texture of the model: a photo too large for that is refused before any work.
+  if (const auto h = seg::peekImageHeader(a.input.photo))
+    io::checkModelTextureBudget(h->displayWidth(), h->displayHeight(), a.input.parts.size(), a.input.photo.string());
   Project project = loadSegmentationInput(a.input);
+  io::checkModelTextureBudget(project.photo.width, project.photo.height, a.input.parts.size(), a.input.photo.string());
   segmentParts(project, a.input);
   FishModel model = buildModel(project, a.params);
   if (a.finThickness)
@@ -270,6 +274,7 @@ nlohmann::json renderCommand(std::span<const std::string_view> args) {
   const FishModel model = io::loadModel(a.model);
 
   std::unique_ptr<gl::Context> context;
+  gl::preferSingleThreadedRasterizer();  // one frame; and no hang where threads cannot be made (RLIMIT_NPROC)
   try {
     context = gl::createHeadlessContext();
   } catch (const Error& e) {

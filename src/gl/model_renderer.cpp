@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <string>
+#include <string_view>
 
 #include <glm/geometric.hpp>
 #include <glm/mat3x3.hpp>
@@ -219,9 +220,22 @@ struct GeometryBuffers {
   }
 };
 
-// A texture and the pixels it was last given (to skip unchanged re-uploads).
+// What a texture was last made from, to skip unchanged re-uploads: the size and a 64-bit hash of the pixels
+// rather than a copy of them (a model's textures are photo-size, up to io::kMaxModelTextureBytes in all, and a
+// copy of each doubled what rendering a model holds).
+struct PixelsKey {
+  int width = 0, height = 0, channels = 0;
+  std::size_t hash = 0;
+  static PixelsKey of(const Image& image) {
+    const std::string_view bytes(reinterpret_cast<const char*>(image.pixels.data()), image.pixels.size());
+    return {image.width, image.height, image.channels, std::hash<std::string_view>{}(bytes)};
+  }
+  bool operator==(const PixelsKey&) const = default;
+};
+
+// A texture and what it was last given.
 struct TextureSlot {
-  Image source;
+  PixelsKey source;
   Texture2D texture;
   bool present() const { return !texture.empty(); }
 };
@@ -247,9 +261,10 @@ struct ModelRenderer::Impl {
   std::vector<GLsizei> curveCounts;
 
   void setTexture(TextureSlot& slot, const Image& image, const std::string& what) {
-    if (image == slot.source && (slot.present() || image.empty())) return;
+    const PixelsKey key = PixelsKey::of(image);
+    if (key == slot.source && (slot.present() || image.empty())) return;
     if (image.empty()) {
-      slot.source = Image();
+      slot.source = key;
       slot.texture = Texture2D();
       return;
     }
@@ -258,11 +273,22 @@ struct ModelRenderer::Impl {
     if (image.pixels.size() != static_cast<std::size_t>(image.width) * image.height * image.channels)
       fail(ExitCode::DataErr,
            what + " has " + std::to_string(image.pixels.size()) + " bytes, not width * height * channels");
-    Image rgba = image;
+    // Refused as bad data before anything is allocated: a model's textures have its photo's size, which the model
+    // loader keeps within seg::kMaxImageSide, the smallest limit OpenGL 4.5 allows; a driver could still offer less.
+    GLint maxSize = 0;
+    glGetIntegerv(GL_MAX_TEXTURE_SIZE, &maxSize);
+    if (image.width > maxSize || image.height > maxSize)
+      fail(ExitCode::DataErr, what + " is " + std::to_string(image.width) + "x" + std::to_string(image.height) +
+                                  ", larger than this OpenGL's texture limit of " + std::to_string(maxSize) +
+                                  " pixels per side");
+    Image rgba;
     if (image.channels == 3) {
-      rgba = Image(image.width, image.height, 4, 255);
+      Image opaque(image.width, image.height, 4, 255);
       for (std::size_t i = 0; i < static_cast<std::size_t>(image.width) * image.height; ++i)
-        for (std::size_t c = 0; c < 3; ++c) rgba.pixels[i * 4 + c] = image.pixels[i * 3 + c];
+        for (std::size_t c = 0; c < 3; ++c) opaque.pixels[i * 4 + c] = image.pixels[i * 3 + c];
+      rgba = std::move(opaque);
+    } else {
+      rgba = image;
     }
     // Colours under the transparent texels, so bilinear filtering and mipmaps at a cut-out's edge do not blend in
     // the black that seg::cutoutTexture leaves outside the mask (built models already have them: idempotent).
@@ -274,7 +300,7 @@ struct ModelRenderer::Impl {
     }
     slot.texture.upload(GL_RGBA, GL_UNSIGNED_BYTE, rgba.pixels.data());
     slot.texture.generateMipmaps();
-    slot.source = image;
+    slot.source = key;
     ++textureUploads;
   }
 

@@ -52,11 +52,21 @@ namespace fish::io {
 
 inline constexpr int kModelVersion = 1;
 inline constexpr std::uint64_t kMaxModelFileBytes = std::uint64_t{256} << 20;  // 256 MiB
+// Memory budget of a model's textures as decoded: each textured part (body, fins) holds a photo-size RGBA image
+// (4 bytes per photo pixel), whatever its crop in the file. Checked on the declared sizes before any texture is
+// decoded, when saving (so every file written loads) and by `build` before it segments: 7 textured parts fit up
+// to a 14-megapixel photo, two at the 50 MP photo limit. `render` holds about 3.2 times this (the textures, their
+// mipmapped GL copies and one being prepared): about 1.3 GB at the budget.
+inline constexpr std::uint64_t kMaxModelTextureBytes = std::uint64_t{384} << 20;  // 384 MiB
+
+// DataErr "<what>: N textures of WxH take M MiB decoded, more than the limit of ..." when `textures` photo-size
+// RGBA textures of a width x height photo are over kMaxModelTextureBytes.
+void checkModelTextureBudget(int width, int height, std::size_t textures, const std::string& what);
 
 // The .glb bytes of `model` with the given meshes (from fish::bodyMesh / fish::finMeshes of the same model; an
 // empty mesh is left out). Throws fish::Error(Software) for a model or mesh that could not be loaded back (NaN,
-// counts that do not match the params, a texture that is not photo-size RGBA, a fin mesh without its fin, ...):
-// every file written loads.
+// counts that do not match the params, a texture that is not photo-size RGBA, a fin mesh without its fin, ...), and
+// DataErr for textures over kMaxModelTextureBytes: every file written loads.
 std::vector<std::uint8_t> encodeModelGlb(const FishModel& model, const MeshData& body,
                                          const std::vector<FinMesh>& fins);
 
@@ -67,8 +77,10 @@ std::vector<std::uint8_t> encodeModelGlb(const FishModel& model, const MeshData&
 // deep and 1e6 values, at most 4096 of each glTF object kind); URIs (none or data: only, so no file is ever
 // opened) and the buffer/bufferView ranges tinygltf reads while loading; then, after tinygltf has parsed it, every
 // index and byte range, component types and counts, finite float data and indices inside their vertices; last
-// the fishmodel extras (every field present and typed, finite, counts matching the params, params in the ranges
-// of fish::checkParams, version 1) and the textures (PNG headers checked before decoding by fish::seg).
+// the fishmodel extras (every field present and typed, finite, the photo within the image limits of
+// seg/image_io.h, the textures it declares within kMaxModelTextureBytes before any is decoded, counts matching the
+// params, params in the ranges of fish::checkParams, version 1) and the textures (PNG headers checked before
+// decoding by fish::seg).
 FishModel decodeModelGlb(std::span<const std::uint8_t> bytes, const std::string& what);
 
 // Computes the meshes (fish::bodyMesh, fish::finMeshes) and writes the file atomically: the old file stays intact
@@ -79,7 +91,8 @@ void saveModel(const FishModel& model, const MeshData& body, const std::vector<F
                const std::filesystem::path& path);
 
 // NoInput when the file is missing, not a regular file or unreadable; DataErr when it is larger than
-// kMaxModelFileBytes or is not a valid fishmodel .glb (see decodeModelGlb).
+// kMaxModelFileBytes or is not a valid fishmodel .glb (see decodeModelGlb; a file whose 12-byte GLB header is
+// wrong is refused after reading its first 4 KiB).
 FishModel loadModel(const std::filesystem::path& path);
 
 }  // namespace fish::io

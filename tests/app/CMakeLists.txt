@@ -48,3 +48,8 @@ fish_add_cli_gtest(partial_failure_tests partial_failure_test.cpp cli)
 # validator, bad inputs (exit code, one line, nothing written), run as child processes on synthetic models.
 fish_add_cli_gtest(blend_cli_tests blend_cli_test.cpp blend)
 target_compile_definitions(blend_cli_tests PRIVATE FISH_NODE_EXECUTABLE="${FISH_NODE_EXECUTABLE}")
+
+# The media catalogue (issue 8: EXIF orientation, truncated JPEGs, renders without threads, GL size limits,
+# strips, OS/2 bitmaps, memory): one ctest per case with its peak RSS checked; it makes its own JPEGs (OpenCV).
+fish_add_cli_gtest(bad_input_media_tests bad_input_media_test.cpp cli)
+target_link_libraries(bad_input_media_tests PRIVATE opencv_core opencv_imgproc opencv_imgcodecs)

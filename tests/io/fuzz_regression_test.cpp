@@ -38,7 +38,8 @@ std::span<const std::uint8_t> bytesOf(const std::string& s) {
   return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
 }
 
-// Runs `load` on every regression file of `target`; it returns normally or throws fish::Error(DataErr).
+// Runs `load` on every regression file of `target`; it returns normally or throws fish::Error(DataErr), and a file
+// named valid-* (a seed kept as a known good input) must load.
 template <class F>
 void forEachRegression(const std::string& target, F&& load) {
   const std::vector<fs::path> files = regressionFiles(target);
@@ -47,8 +48,17 @@ void forEachRegression(const std::string& target, F&& load) {
   for (const fs::path& file : files) {
     SCOPED_TRACE(file.string());
     const std::string bytes = fish::test::slurp(file);
-    const ExitCode code = fish::test::codeOf([&] { load(bytes); });
+    std::string message;
+    const ExitCode code = fish::test::codeOf([&] {
+      try {
+        load(bytes);
+      } catch (const fish::Error& e) {
+        message = e.what();
+        throw;
+      }
+    });
     EXPECT_TRUE(code == ExitCode::Ok || code == ExitCode::DataErr) << "exit status " << static_cast<int>(code);
+    if (file.filename().string().rfind("valid-", 0) == 0) EXPECT_EQ(code, ExitCode::Ok) << message;
   }
 }
 
@@ -79,6 +89,9 @@ TEST(FuzzRegression, Photo) {
   forEachRegression("photo", [](const std::string& bytes) {
     const fish::Image photo = fish::seg::decodePhoto(bytesOf(bytes), "regression-photo");
     EXPECT_EQ(photo.channels, 3);
+    const fish::seg::ImageHeader h = fish::seg::readImageHeader(bytesOf(bytes), "regression-photo");
+    EXPECT_EQ(photo.width, h.displayWidth());
+    EXPECT_EQ(photo.height, h.displayHeight());
   });
 }
 
@@ -106,8 +119,10 @@ TEST(FuzzRegression, PhotoHeaderRefusesOutOfMemoryInputs) {
 TEST(FuzzRegression, Scribble) {
   forEachRegression("scribble", [](const std::string& bytes) {
     const fish::seg::ImageHeader h = fish::seg::readImageHeader(bytesOf(bytes), "regression-scribble");
-    const fish::LabelMap labels = fish::seg::decodeScribble(bytesOf(bytes), "regression-scribble", h.width, h.height);
-    EXPECT_EQ(labels.width, h.width);
+    const fish::LabelMap labels =
+        fish::seg::decodeScribble(bytesOf(bytes), "regression-scribble", h.displayWidth(), h.displayHeight());
+    EXPECT_EQ(labels.width, h.displayWidth());
+    EXPECT_EQ(labels.height, h.displayHeight());
   });
 }
 
