@@ -1,5 +1,5 @@
 #version 450 core
-// 2D silhouette triangles (model frame) placed in target pixels: pixel = u_map.xy * p + u_map.zw (x right, y down,
+// 2D silhouette triangles in target pixels, shifted to frame pixels: pixel = u_map.xy * p + u_map.zw (x right, y down,
 // pixel edges, see gl/silhouette_evaluator.h). Clip y = 2 * pixel.y / H - 1, so GL row r holds mask row r and a
 // read-back starts with the mask's top row (no flip anywhere).
 

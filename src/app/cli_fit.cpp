@@ -1,7 +1,9 @@
-// `fishmodel fit`: blend weights of the database models fitted to a body mask by rendering silhouettes on the GPU
-// and counting XOR pixels (gl::fitBodyBlend), saved as a model placed in the target's frame.
+// `fishmodel fit`: blend weights and placement of the database models fitted to a body mask by rendering
+// silhouettes on the GPU and counting XOR pixels (fish::fitBlendToMask with gl::GpuSilhouetteObjective), saved as a
+// model placed in the target's frame (fish::placeBlend).
 #include <unistd.h>
 
+#include <algorithm>
 #include <charconv>
 #include <chrono>
 #include <cmath>
@@ -19,6 +21,7 @@
 #include "cli_common.h"
 #include "geom/blend.h"
 #include "geom/error.h"
+#include "geom/fit.h"
 #include "geom/model_builder.h"
 #include "gl/context.h"
 #include "gl/silhouette_evaluator.h"
@@ -32,33 +35,42 @@ namespace fish::cli {
 namespace fs = std::filesystem;
 
 const char* const k_fitUsage =
-    "usage: fishmodel fit --db DIR --target MASK.png -o OUT.glb [--method paper|simplex] [--eps E] [--step T]\n"
-    "                     [--iterations N] [--size WxH] [--weights START.json] [--no-tilt]\n"
+    "usage: fishmodel fit --db DIR --target MASK.png -o OUT.glb [--method paper|simplex] [--head left|right|auto]\n"
+    "                     [--models A,B,...] [--top-k K] [--eps E] [--step T] [--iterations N] [--size WxH]\n"
+    "                     [--weights START.json] [--no-tilt]\n"
     "\n"
-    "Fits blend weights of the database models so that the blended body's side-view silhouette matches a body mask\n"
-    "(Tamiya & Dobashi): E(w) = XOR pixel count of the rendered silhouette (its bounding box mapped onto the mask's)\n"
-    "against the mask, rendered on a headless EGL context. The database needs at least 2 models (exit 65): with one\n"
-    "there is nothing to fit.\n"
+    "Fits blend weights of the database models, and where the blend sits, so that the blended body's side-view\n"
+    "silhouette matches a body mask (Tamiya & Dobashi): E = XOR pixel count of the rendered silhouette against the\n"
+    "mask, rendered on a headless EGL context. The placement is a similarity (position, rotation, one scale) plus a\n"
+    "height scale, started from the mask's moments (centroid, principal axis, area) and fitted with the weights.\n"
+    "At least 2 models must take part (exit 65 for a database of one).\n"
     "\n"
     "  --target MASK.png  8-bit body mask, 255 inside (e.g. segment's body_mask.png); neither empty nor all inside\n"
-    "  -o OUT.glb         the blend (weights < 0 clipped to 0, renormalised), placed in the mask's frame: `fishmodel\n"
-    "                     render OUT.glb --silhouette --body-only` draws the fitted silhouette at the mask's size\n"
-    "                     (with --size WxH, the fit's size); written atomically, untouched on any failure\n"
+    "  -o OUT.glb         the fitted blend with the fitted placement in the mask's frame: `fishmodel render OUT.glb\n"
+    "                     --silhouette --body-only` draws the fitted silhouette at the mask's size (and with --size\n"
+    "                     WxH at that size); written atomically, untouched on any failure\n"
     "  --method M         simplex (default): weights on the simplex, directional differences, line search,\n"
-    "                     coarse-to-fine probe, then the frame tilt jointly with the weights (|tilt| <= 20 degrees);\n"
-    "                     paper: central differences + fixed-step gradient descent, axis horizontal\n"
-    "  --no-tilt          simplex: keep the axis horizontal (weights only)\n"
+    "                     coarse-to-fine probe, alternating with the placement; paper: the paper's central\n"
+    "                     differences + fixed-step gradient descent (along the simplex), then the placement\n"
+    "  --head H           which way the fish faces: left, right, or auto (default): both fitted, the lower E kept\n"
+    "  --models A,B,...   fit among these database models only (at least 2, each in the database; default all)\n"
+    "  --top-k K          with more than K models, fit the K best alone (E of each after alignment); 2..1000,\n"
+    "                     default 12\n"
+    "  --no-tilt          keep the body axis horizontal (the rest of the placement is still fitted)\n"
     "  --eps E            paper: difference step (default 0.001), > 0\n"
     "  --step T           paper: gradient step (default 0.00002), > 0\n"
-    "  --iterations N     iterations (default paper 315, simplex 60); 0 returns the starting weights (the baseline)\n"
+    "  --iterations N     iterations (default paper 315, simplex 60); 0 keeps the starting weights and fits only\n"
+    "                     the placement (the baseline)\n"
     "  --size WxH         resample the mask to WxH before fitting (the paper: 341x213); 1..16384 each\n"
-    "  --weights FILE     starting weights, a JSON object {NAME: w}; finite, >= 0, not all 0; missing names 0\n"
-    "                     (default: uniform)\n"
+    "  --weights FILE     starting weights, a JSON object {NAME: w}; finite, >= 0, not all 0 on the fitted models;\n"
+    "                     missing names 0 (default: uniform)\n"
     "  --db DIR           the database (see fishmodel db --help)\n"
     "\n"
-    "Prints {\"method\",\"weights\":{NAME:w},\"iterations\",\"evaluations\",\"error\":[E per iteration, E(w0)\n"
-    "first],\"iou\",\"seconds\",\"head_right\",\"tilt_degrees\",\"size\":[W,H],\"total_seconds\"} on stdout\n"
-    "(seconds: the optimisation; tilt_degrees: the fitted axis tilt, positive = snout lower, 0 for paper).\n";
+    "Prints {\"method\",\"weights\":{NAME:w},\"fitted\":[NAME],\"iterations\",\"evaluations\",\"error\":[E per\n"
+    "iteration, E(w0) first],\"iou\",\"seconds\",\"head_right\",\"facing\":{\"left\":E,\"right\":E},\"tilt_degrees\",\n"
+    "\"placement\":{\"tail\":[x,y],\"length\",\"height_scale\"},\"size\":[W,H],\"total_seconds\"} on stdout (seconds:\n"
+    "the fit; facing: the final E of each facing fitted; tilt_degrees: the fitted axis tilt, positive = snout lower;\n"
+    "placement: in the mask's photo pixels).\n";
 
 namespace {
 
@@ -74,9 +86,28 @@ double doubleOption(std::string_view option, std::string_view v) {
 
 struct FitArgs {
   fs::path db, target, out, weights;
-  gl::BodyFitOptions options;
+  BlendFitOptions options;
   std::optional<glm::ivec2> size;
+  std::vector<std::string> models;  // --models
 };
+
+// --models A,B,...: at least 2 distinct non-empty names.
+std::vector<std::string> parseModelList(std::string_view v) {
+  std::vector<std::string> names;
+  std::size_t at = 0;
+  for (;;) {
+    const std::size_t comma = v.find(',', at);
+    const std::string_view name = v.substr(at, comma == std::string_view::npos ? std::string_view::npos : comma - at);
+    if (name.empty()) usage("--models: an empty model name in '" + std::string(v) + "'");
+    if (std::find(names.begin(), names.end(), name) != names.end())
+      usage("--models: '" + std::string(name) + "' named twice");
+    names.emplace_back(name);
+    if (comma == std::string_view::npos) break;
+    at = comma + 1;
+  }
+  if (names.size() < 2) usage("--models needs at least 2 models to blend, got " + std::to_string(names.size()));
+  return names;
+}
 
 FitArgs parseFit(std::span<const std::string_view> args) {
   FitArgs a;
@@ -96,9 +127,22 @@ FitArgs parseFit(std::span<const std::string_view> args) {
       a.weights = fs::path(std::string(value()));
     } else if (arg == "--method") {
       const std::string_view m = value();
-      if (m != gl::kPaperMethod && m != gl::kSimplexMethod)
-        usage("unknown method '" + std::string(m) + "' (use paper or simplex)");
-      a.options.method = std::string(m);
+      const std::optional<FitMethod> method = parseFitMethod(m);
+      if (!method) usage("unknown method '" + std::string(m) + "' (use paper or simplex)");
+      a.options.method = *method;
+    } else if (arg == "--head") {
+      const std::string_view h = value();
+      const std::optional<Facing> facing = parseFacing(h);
+      if (!facing) usage("--head must be left, right or auto, got '" + std::string(h) + "'");
+      a.options.facing = *facing;
+    } else if (arg == "--models") {
+      a.models = parseModelList(value());
+    } else if (arg == "--top-k") {
+      const std::string_view v = value();
+      const std::optional<int> k = parseInt(v);
+      if (!k || *k < 2 || *k > kMaxTopK)
+        usage("--top-k must be an integer from 2 to " + std::to_string(kMaxTopK) + ", got '" + std::string(v) + "'");
+      a.options.topK = *k;
     } else if (arg == "--eps") {
       a.options.eps = doubleOption(arg, value());
       if (!(a.options.eps > 0.0)) usage("--eps must be > 0");
@@ -113,7 +157,7 @@ FitArgs parseFit(std::span<const std::string_view> args) {
     } else if (arg == "--size") {
       a.size = parseSizeOption(arg, value(), kMaxFitSize);
     } else if (arg == "--no-tilt") {
-      a.options.jointTilt = false;
+      a.options.fitTilt = false;
     } else {
       usage(arg.starts_with("-") ? "unknown option '" + std::string(arg) + "'"
                                  : "unexpected argument '" + std::string(arg) + "'");
@@ -199,35 +243,55 @@ int runFit(std::span<const std::string_view> args) {
     models.push_back(&m.model);
     names.push_back(m.name);
   }
+  for (const std::string& name : a.models) {
+    const auto it = std::find(names.begin(), names.end(), name);
+    if (it == names.end())
+      throw Error(ExitCode::DataErr, "--models: no model '" + name + "' in the database " +
+                                         io::displayPath(db.folder()));
+    a.options.chosen.push_back(static_cast<std::size_t>(it - names.begin()));
+  }
   if (!a.weights.empty()) a.options.start = loadStartWeights(a.weights, names);
+  a.options.photoSize = {original.width, original.height};
 
   std::unique_ptr<gl::Context> context;
-  // This process draws nothing but ~80-triangle silhouettes into one R8 framebuffer (at --size, or the mask's size).
+  // This process draws nothing but ~80-triangle silhouettes into small framebuffers (at --size, or the mask's size).
   gl::preferSingleThreadedRasterizer();
   try {
     context = gl::createHeadlessContext();
   } catch (const Error& e) {
     throw Error(ExitCode::Unavailable, std::string("no headless OpenGL 4.5 context: ") + e.what());
   }
-  const gl::BodyFitResult r = gl::fitBodyBlend(models, target, a.options);
+  gl::GpuSilhouetteObjective objective(target);
+  const BlendFitResult r = fitBlendToMask(models, objective, a.options);
 
-  // Placement in the original mask's frame: the fit's box scaled back (exact when --size is not given).
-  const RasterBox fitBox = maskBox(target);
-  const double fx = double(original.width) / target.width, fy = double(original.height) / target.height;
-  const RasterBox box{fitBox.x0 * fx, fitBox.y0 * fy, fitBox.x1 * fx, fitBox.y1 * fy};
-  const FishModel model =
-      placeBlendInBox(models, r.weights, r.headRight, r.tiltDegrees, box, original.width, original.height);
+  // The placement is in the original mask's frame already (photoSize): the saved model is the fitted one.
+  const FishModel model = placeBlend(models, r.weights, r.placement, original.width, original.height);
   checkModel(model);  // Software-level bug guard: never save what the loader would refuse
   io::saveModel(model, a.out);
 
-  nlohmann::json weights = nlohmann::json::object();
+  nlohmann::json weights = nlohmann::json::object(), facing = nlohmann::json::object(),
+                 fitted = nlohmann::json::array();
   for (std::size_t i = 0; i < names.size(); ++i) weights[names[i]] = r.weights[i];
-  const nlohmann::json out = {{"method", r.method},       {"weights", weights},
-                              {"iterations", r.iterations}, {"evaluations", r.evaluations},
-                              {"error", r.errors},         {"iou", r.iou},
-                              {"seconds", r.seconds},      {"head_right", r.headRight},
-                              {"tilt_degrees", r.tiltDegrees},
-                              {"size", {target.width, target.height}}, {"total_seconds", since(t0)}};
+  for (const std::size_t i : r.fitted) fitted.push_back(names[i]);
+  if (r.errorLeft) facing["left"] = *r.errorLeft;
+  if (r.errorRight) facing["right"] = *r.errorRight;
+  const nlohmann::json placement = {{"tail", {r.placement.tail.x - 0.5, r.placement.tail.y - 0.5}},
+                                    {"length", r.placement.length},
+                                    {"height_scale", r.placement.heightScale}};
+  const nlohmann::json out = {{"method", fitMethodName(r.method)},
+                              {"weights", weights},
+                              {"fitted", fitted},
+                              {"iterations", r.iterations},
+                              {"evaluations", r.evaluations},
+                              {"error", r.errors},
+                              {"iou", r.iou},
+                              {"seconds", r.seconds},
+                              {"head_right", r.headRight},
+                              {"facing", facing},
+                              {"tilt_degrees", r.placement.tiltDegrees},
+                              {"placement", placement},
+                              {"size", {target.width, target.height}},
+                              {"total_seconds", since(t0)}};
   std::cout << out.dump() << std::endl;
   return 0;
 }

@@ -154,4 +154,10 @@ Mask fitTarget(const Project& project, glm::ivec2 size) {
   return target;
 }
 
+Facing fitFacing(const std::optional<FishModel>& model, const ModelParams& params) {
+  if (model) return model->axis.headRight ? Facing::Right : Facing::Left;
+  if (params.headRight) return *params.headRight ? Facing::Right : Facing::Left;
+  return Facing::Auto;
+}
+
 }  // namespace fish::editor

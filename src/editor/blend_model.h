@@ -6,9 +6,9 @@
 // - BlendWeights: which database models are chosen and their weights. Every weight that enters it is clamped to
 //   [0, 1] and NaN becomes 0 (clampWeight), so the UI cannot produce a weight fish::blend refuses; a sum of 0 is
 //   reported as a fish::Error(DataErr) by blendChosen instead of being blended.
-// - The fit's target and placement: the document's body mask resampled to the fit size (fitTarget), and the fitted
-//   blend placed back in the photo's frame (fish::placeBlendInBox), so an applied fit sits on the photo
-//   the way `fishmodel fit -o` saves it.
+// - The fit's target and facing: the document's body mask resampled to the fit size (fitTarget) and the facing the
+//   builder found (fitFacing); the fit (fish::fitBlendToMask) places the blend in the photo's frame
+//   (fish::placeBlend), so an applied fit sits on the photo the way `fishmodel fit -o` saves it.
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -19,6 +19,7 @@
 #include <glm/vec2.hpp>
 
 #include "geom/blend.h"
+#include "geom/fit.h"
 #include "geom/fish_model.h"
 #include "geom/image.h"
 #include "geom/project.h"
@@ -99,5 +100,9 @@ inline constexpr int kMaxFitSide = 4096;
 // The fit's target: the project's body mask resampled to `size` (1..kMaxFitSide each, else Usage). DataErr without a
 // segmented body, or when the mask is empty or all inside (before or after resampling).
 Mask fitTarget(const Project& project, glm::ivec2 size);
+
+// The facing the fit is given: the document model's (what the builder found from the caudal fin, the waist and the
+// thickness, or what an earlier fit chose), else the model parameters' override, else Facing::Auto (both fitted).
+Facing fitFacing(const std::optional<FishModel>& model, const ModelParams& params);
 
 }  // namespace fish::editor

@@ -277,6 +277,9 @@ std::string BlendStage::fitBlocker(EditorApp& app) {
   for (const io::ModelEntry& e : m_catalog.entries()) usable += e.broken ? 0 : 1;
   if (usable == 0) return "The database is empty: add models first (Add current model).";
   if (usable < 2) return "The database has one model: fitting blend weights needs at least 2.";
+  std::size_t ticked = 0;
+  for (const io::ModelEntry& e : m_catalog.entries()) ticked += !e.broken && m_weights.chosen(e.name) ? 1 : 0;
+  if (ticked == 1) return "One model is ticked: tick at least 2 to fit among them, or none to fit among all.";
   return {};
 }
 
@@ -299,12 +302,15 @@ bool BlendStage::startFit(EditorApp& app) {
     req.target = fitTarget(app.document().project(), s.size);
     req.masksRevision = app.document().masksRevision();
     req.photoSize = {body.width, body.height};
+    // The ticked models (all when none is ticked), the document's facing.
     for (const io::ModelEntry& e : m_catalog.entries()) {
       if (e.broken) continue;
+      if (m_weights.chosen(e.name)) req.options.chosen.push_back(req.names.size());
       req.names.push_back(e.name);
       req.models.push_back(m_catalog.canonical(e));
     }
-    req.options.method = std::string(s.paper ? gl::kPaperMethod : gl::kSimplexMethod);
+    req.options.facing = fitFacing(app.document().model(), app.document().modelParams());
+    req.options.method = s.paper ? FitMethod::Paper : FitMethod::Simplex;
     req.options.eps = s.eps;
     req.options.step = s.step;
     req.options.iterations = s.paper ? s.iterations : (s.simplexIterations > 0 ? s.simplexIterations : -1);

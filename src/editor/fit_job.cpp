@@ -8,13 +8,9 @@
 #include "editor/blend_model.h"
 #include "geom/optimize.h"
 #include "gl/context.h"
+#include "gl/silhouette_evaluator.h"
 
 namespace fish::editor {
-
-int fitIterationBudget(const gl::BodyFitOptions& options) {
-  if (options.iterations >= 0) return options.iterations;
-  return options.method == gl::kPaperMethod ? 315 : SimplexDescentOptions{}.iterations;
-}
 
 FitJob::~FitJob() {
   if (m_thread.joinable()) {
@@ -56,7 +52,8 @@ void FitJob::run(FitRequest request) {
     }
     std::vector<const CanonicalModel*> models;
     for (const CanonicalModel& m : request.models) models.push_back(&m);
-    gl::BodyFitOptions options = request.options;
+    BlendFitOptions options = request.options;
+    options.photoSize = request.photoSize;
     options.callback = [this](int iteration, double error, std::span<const double>) {
       {
         std::lock_guard lock(m_mutex);
@@ -65,18 +62,13 @@ void FitJob::run(FitRequest request) {
       }
       return !m_cancel.load(std::memory_order_relaxed);
     };
-    out.result = gl::fitBodyBlend(models, request.target, options);
-    // The fit's box, scaled back from the fit resolution to the photo's (exact when they are equal).
-    const RasterBox fitBox = maskBox(request.target);
-    const double fx = static_cast<double>(request.photoSize.x) / request.target.width;
-    const double fy = static_cast<double>(request.photoSize.y) / request.target.height;
-    const RasterBox box{fitBox.x0 * fx, fitBox.y0 * fy, fitBox.x1 * fx, fitBox.y1 * fy};
-    out.model = placeBlendInBox(models, out.result.weights, out.result.headRight, out.result.tiltDegrees, box,
-                                request.photoSize.x, request.photoSize.y);
+    gl::GpuSilhouetteObjective objective(request.target);
+    out.result = fitBlendToMask(models, objective, options);
+    out.model = placeBlend(models, out.result.weights, out.result.placement, request.photoSize.x, request.photoSize.y);
     out.ok = true;
     char buf[160];
     std::snprintf(buf, sizeof buf, "Fit (%s)%s: %d iterations, %lld evaluations, E %.0f -> %.0f, IoU %.4f (%.2f s)",
-                  out.result.method.c_str(), out.result.cancelled ? " cancelled" : "", out.result.iterations,
+                  std::string(fitMethodName(out.result.method)).c_str(), out.result.cancelled ? " cancelled" : "", out.result.iterations,
                   static_cast<long long>(out.result.evaluations),
                   out.result.errors.empty() ? 0.0 : out.result.errors.front(),
                   out.result.errors.empty() ? 0.0 : out.result.errors.back(), out.result.iou, out.result.seconds);

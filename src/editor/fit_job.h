@@ -1,13 +1,14 @@
 #pragma once
-// "Fit to photo" off the UI thread: gl::fitBodyBlend of database models against the document's body mask, run on a
-// worker thread with its OWN headless GL context (gl::createHeadlessContext: the editor's context is current on the
+// "Fit to photo" off the UI thread: fish::fitBlendToMask (the one fit use case, geom/fit.h) of database models
+// against the document's body mask with the GPU objective (gl::GpuSilhouetteObjective), run on a worker thread with
+// its OWN headless GL context (gl::createHeadlessContext: the editor's context is current on the
 // UI thread and a GL context is current on one thread at a time). Modelled on SegmentationJob: the worker gets
 // copies of everything it needs (the canonical models, the target), so the UI may change the database or the
 // document meanwhile; the UI polls takeFinished() once per frame.
 //
 // Progress: the optimiser's IterationCallback publishes (iteration, E) under a mutex after every iteration; the UI
 // copies it for the error curve (the paper's Fig. 9) and the progress bar. Cancel is an atomic flag the callback
-// reads: it returns false, fitBodyBlend stops after the current iteration and the outcome has cancelled = true with
+// reads: it returns false, fitBlendToMask stops after the current iteration and the outcome has cancelled = true with
 // what was reached so far.
 #include <atomic>
 #include <cstdint>
@@ -23,7 +24,7 @@
 #include "geom/error.h"
 #include "geom/fish_model.h"
 #include "geom/image.h"
-#include "gl/silhouette_evaluator.h"
+#include "geom/fit.h"
 
 namespace fish::editor {
 
@@ -32,7 +33,9 @@ struct FitRequest {
   std::vector<CanonicalModel> models;   // copies (the worker owns them)
   Mask target;                          // at the fit resolution (fitTarget)
   glm::ivec2 photoSize{0};              // the body mask's (photo's) size: the placed model's frame
-  gl::BodyFitOptions options;           // method, eps, step, iterations (callback is set by the job)
+  // method, facing (the document's), chosen models (indices into `models`), eps, step, iterations; the callback is
+  // set by the job and photoSize from `photoSize`
+  BlendFitOptions options;
   std::uint64_t masksRevision = 0;      // Document::masksRevision() of the mask fitted (Apply refuses a stale fit)
 };
 
@@ -49,12 +52,9 @@ struct FitOutcome {
   std::string message;              // error, or a one-line summary
   std::vector<std::string> names;
   std::uint64_t masksRevision = 0;  // the request's
-  gl::BodyFitResult result;
-  std::optional<FishModel> model;   // the fitted blend placed on the photo (fish::placeBlendInBox); nullopt when !ok
+  BlendFitResult result;
+  std::optional<FishModel> model;   // the fitted blend placed on the photo (fish::placeBlend); nullopt when !ok
 };
-
-// The iteration budget gl::fitBodyBlend gives `options` (for the progress bar).
-int fitIterationBudget(const gl::BodyFitOptions& options);
 
 class FitJob {
  public:

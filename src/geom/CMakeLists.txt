@@ -12,8 +12,10 @@ add_library(fish_geom STATIC
   loft.cpp
   fin_mesh.cpp
   section_edit.cpp
+  moments.cpp
   blend.cpp
-  optimize.cpp)
+  optimize.cpp
+  fit.cpp)
 target_include_directories(fish_geom PUBLIC ${PROJECT_SOURCE_DIR}/src)
 # OpenMesh stays inside loft.cpp (no public header includes it). Its headers are included as SYSTEM so its known
 # -Wmaybe-uninitialized warnings (third-party) do not drown ours.

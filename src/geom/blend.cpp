@@ -682,25 +682,6 @@ RasterBox maskBox(const Mask& mask) {
   return {static_cast<double>(x0), static_cast<double>(y0), x1 + 1.0, y1 + 1.0};
 }
 
-void placeInBox(const std::vector<glm::dvec2>& c, const RasterBox& box, bool headRight,
-                std::vector<glm::dvec2>& out) {
-  out.clear();
-  if (c.empty()) return;
-  glm::dvec2 lo = c[0], hi = c[0];
-  for (const glm::dvec2 p : c) {
-    lo = glm::min(lo, p);
-    hi = glm::max(hi, p);
-  }
-  const glm::dvec2 ext = hi - lo;
-  if (!(ext.x > 0.0) || !(ext.y > 0.0) || !std::isfinite(ext.x) || !std::isfinite(ext.y)) return;
-  const double sx = (box.x1 - box.x0) / ext.x, sy = (box.y1 - box.y0) / ext.y;
-  out.resize(c.size());
-  for (std::size_t i = 0; i < c.size(); ++i) {
-    const double fx = (c[i].x - lo.x) * sx;
-    out[i] = {headRight ? box.x0 + fx : box.x1 - fx, box.y0 + (hi.y - c[i].y) * sy};
-  }
-}
-
 namespace {
 
 // Pixel spans [i0, i1) of row y inside the polygon (even-odd, pixel centres), clipped to [0, width).
@@ -737,146 +718,140 @@ void forEachSpan(const std::vector<glm::dvec2>& poly, int width, int height, F&&
 
 }  // namespace
 
-BoxFrame frameForBox(const std::vector<glm::dvec2>& c, const RasterBox& box, int width, int height, bool headRight) {
-  if (c.size() < 3 || width <= 0 || height <= 0) dataError("frameForBox: no outline or an empty mask size");
-  glm::dvec2 lo = c[0], hi = c[0];
-  for (const glm::dvec2 p : c) {
-    lo = glm::min(lo, p);
-    hi = glm::max(hi, p);
-  }
-  const glm::dvec2 ext = hi - lo;
-  if (!(ext.x > 0.0) || !(ext.y > 0.0) || !std::isfinite(ext.x) || !std::isfinite(ext.y) || !(box.x1 > box.x0) ||
-      !(box.y1 > box.y0))
-    dataError("frameForBox: degenerate outline or box");
-  const double sx = (box.x1 - box.x0) / ext.x, sy = (box.y1 - box.y0) / ext.y;
-  // placeInBox: raster = (x0 + (x - lo.x) sx, y0 + (hi.y - y) sy) (mirrored in x when facing left); photo = raster
-  // - 0.5; canonical (0, 0) is the tail.
-  BoxFrame f;
-  f.frame.photoWidth = width;
-  f.frame.photoHeight = height;
-  f.frame.length = sx;
-  f.frame.headRight = headRight;
-  f.frame.tiltDegrees = 0.0;
-  f.frame.tail = {headRight ? box.x0 - lo.x * sx - 0.5 : box.x1 + lo.x * sx - 0.5, box.y0 + hi.y * sy - 0.5};
-  f.heightScale = sy / sx;
-  return f;
+// ---- placement ----
+
+glm::dmat2 BodyPlacement::linear() const {
+  const double t = tiltDegrees * kDegToRad, ct = std::cos(t), st = std::sin(t), s = headRight ? 1.0 : -1.0;
+  // glm is column-major: column 0 = image of canonical x, column 1 = image of canonical y.
+  return glm::dmat2(glm::dvec2(s * ct, st) * length, glm::dvec2(s * st, -ct) * (length * heightScale));
 }
 
-glm::dvec2 BoxPlacement::apply(glm::dvec2 c) const {
-  const double t = tiltDegrees * kDegToRad, ct = std::cos(t), st = std::sin(t);
-  const glm::dvec2 q(c.x * ct + heightScale * c.y * st, c.x * st - heightScale * c.y * ct);
-  return tail + length * glm::dvec2(headRight ? q.x : -q.x, q.y);
+glm::dvec2 BodyPlacement::apply(glm::dvec2 c) const { return tail + linear() * c; }
+
+void BodyPlacement::apply(const std::vector<glm::dvec2>& c, std::vector<glm::dvec2>& out) const {
+  const glm::dmat2 m = linear();
+  out.resize(c.size());
+  for (std::size_t i = 0; i < c.size(); ++i) out[i] = tail + m * c[i];
 }
 
-BoxPlacement placementForBox(const std::vector<glm::dvec2>& c, const RasterBox& box, bool headRight,
-                             double tiltDegrees) {
-  BoxPlacement p;
+bool BodyPlacement::valid() const {
+  return std::isfinite(tiltDegrees) && std::isfinite(length) && length > 0.0 && std::isfinite(heightScale) &&
+         heightScale > 0.0 && finite2(tail);
+}
+
+FromCanonicalOptions placementOptions(const BodyPlacement& p, int width, int height) {
+  if (!p.valid()) dataError("the model placement is degenerate (length or height scale not > 0, or not finite)");
+  if (width <= 0 || height <= 0) dataError("the model placement needs a photo size > 0");
+  FromCanonicalOptions o;
+  o.frame.photoWidth = width;
+  o.frame.photoHeight = height;
+  o.frame.length = p.length;
+  o.frame.headRight = p.headRight;
+  o.frame.tiltDegrees = p.tiltDegrees;
+  o.frame.tail = p.tail - glm::dvec2(0.5);  // raster = photo + 0.5
+  o.heightScale = p.heightScale;
+  return o;
+}
+
+BodyPlacement momentPlacement(const ShapeMoments& model, const ShapeMoments& target, bool headRight,
+                              double tiltDegrees, double heightScale, double lengthFactor, glm::dvec2 shift) {
+  BodyPlacement p;
   p.headRight = headRight;
   p.tiltDegrees = tiltDegrees;
+  p.heightScale = heightScale;
+  p.length = 0.0;
+  if (!(model.area > 0.0) || !(target.area > 0.0) || !(heightScale > 0.0) || !(lengthFactor > 0.0) ||
+      !std::isfinite(model.area) || !std::isfinite(target.area) || !std::isfinite(heightScale) ||
+      !std::isfinite(lengthFactor) || !std::isfinite(tiltDegrees) || !finite2(shift) || !finite2(model.centroid) ||
+      !finite2(target.centroid))
+    return p;
+  // Placed area = length^2 * heightScale * model area.
+  p.length = lengthFactor * std::sqrt(target.area / (heightScale * model.area));
+  p.tail = target.centroid + shift - p.linear() * model.centroid;
+  return p;
+}
+
+std::optional<BodyPlacement> placementForBox(const std::vector<glm::dvec2>& c, const RasterBox& box, bool headRight,
+                                             double tiltDegrees) {
   const double bw = box.x1 - box.x0, bh = box.y1 - box.y0;
   if (c.size() < 3 || !(bw > 0.0) || !(bh > 0.0) || !std::isfinite(bw) || !std::isfinite(bh) ||
       !std::isfinite(tiltDegrees) || std::abs(tiltDegrees) >= 45.0)
-    return p;
-  const double t = tiltDegrees * kDegToRad, ct = std::cos(t), st = std::sin(t);
-  // Extents of q for a given hs: x' = x ct + hs y st, y' = x st - hs y ct.
-  struct Ext {
-    double x0, x1, y0, y1;
-  };
-  auto extents = [&](double hs) {
-    constexpr double inf = std::numeric_limits<double>::infinity();
-    Ext e{inf, -inf, inf, -inf};
-    for (const glm::dvec2 v : c) {
-      const double qx = v.x * ct + hs * v.y * st, qy = v.x * st - hs * v.y * ct;
-      e.x0 = std::min(e.x0, qx);
-      e.x1 = std::max(e.x1, qx);
-      e.y0 = std::min(e.y0, qy);
-      e.y1 = std::max(e.y1, qy);
-    }
-    return e;
-  };
+    return std::nullopt;
   glm::dvec2 lo = c[0], hi = c[0];
   for (const glm::dvec2 v : c) {
+    if (!finite2(v)) return std::nullopt;
     lo = glm::min(lo, v);
     hi = glm::max(hi, v);
   }
   const glm::dvec2 ext = hi - lo;
-  if (!(ext.x > 0.0) || !(ext.y > 0.0) || !std::isfinite(ext.x) || !std::isfinite(ext.y)) return p;
+  if (!(ext.x > 0.0) || !(ext.y > 0.0)) return std::nullopt;
+  // The drawn extents for a height scale hs (length 1, tail at 0): an axis-aligned box of the linear map's image.
+  struct Ext {
+    double x0, x1, y0, y1;
+    double ratio() const { return (y1 - y0) / (x1 - x0); }
+  };
+  BodyPlacement unit;
+  unit.headRight = headRight;
+  unit.tiltDegrees = tiltDegrees;
+  auto extents = [&](double hs) {
+    unit.heightScale = hs;
+    const glm::dmat2 m = unit.linear();
+    constexpr double inf = std::numeric_limits<double>::infinity();
+    Ext e{inf, -inf, inf, -inf};
+    for (const glm::dvec2 v : c) {
+      const glm::dvec2 q = m * v;
+      e.x0 = std::min(e.x0, q.x);
+      e.x1 = std::max(e.x1, q.x);
+      e.y0 = std::min(e.y0, q.y);
+      e.y1 = std::max(e.y1, q.y);
+    }
+    return e;
+  };
   const double rho = bh / bw;
   double hs = rho * ext.x / ext.y;  // exact at tilt 0
   Ext e = extents(hs);
-  for (int it = 0; it < 40; ++it) {
-    const double w = e.x1 - e.x0, h = e.y1 - e.y0;
-    if (!(w > 0.0) || !(h > 0.0)) return p;
-    const double ratio = h / w;
-    if (std::abs(ratio - rho) <= 1e-13 * rho) break;
+  for (int it = 0; it < 40 && tiltDegrees != 0.0; ++it) {  // fixed point on the aspect
+    const double ratio = e.ratio();
+    if (!(ratio > 0.0) || std::abs(ratio - rho) <= 1e-13 * rho) break;
     hs *= rho / ratio;
-    if (!(hs > 0.0) || !std::isfinite(hs)) return p;
+    if (!(hs > 0.0) || !std::isfinite(hs)) return std::nullopt;
     e = extents(hs);
   }
-  auto ratioOf = [&](const Ext& x) { return (x.y1 - x.y0) / (x.x1 - x.x0); };
-  if (!(std::abs(ratioOf(e) - rho) <= 1e-12 * rho)) {
+  if (!(std::abs(e.ratio() - rho) <= 1e-12 * rho)) {
     // The fixed point converges slowly (or not at all) for large tilts: bisect log hs on a bracket instead (the
     // aspect grows with hs).
-    double lo = std::log(rho * ext.x / ext.y) - 6.0, hi = lo + 12.0;
-    if (!(ratioOf(extents(std::exp(lo))) < rho) || !(ratioOf(extents(std::exp(hi))) > rho)) return p;
-    for (int it = 0; it < 200 && hi - lo > 1e-15; ++it) {
-      const double mid = 0.5 * (lo + hi);
-      (ratioOf(extents(std::exp(mid))) < rho ? lo : hi) = mid;
+    double a = std::log(rho * ext.x / ext.y) - 6.0, b = a + 12.0;
+    if (!(extents(std::exp(a)).ratio() < rho) || !(extents(std::exp(b)).ratio() > rho)) return std::nullopt;
+    for (int it = 0; it < 200 && b - a > 1e-15; ++it) {
+      const double mid = 0.5 * (a + b);
+      (extents(std::exp(mid)).ratio() < rho ? a : b) = mid;
     }
-    hs = std::exp(0.5 * (lo + hi));
+    hs = std::exp(0.5 * (a + b));
     e = extents(hs);
   }
-  const double w = e.x1 - e.x0, h = e.y1 - e.y0;
-  if (!(w > 0.0) || !(h > 0.0) || std::abs(h / w - rho) > 1e-9 * rho) return p;
+  if (!(e.x1 > e.x0) || !(e.y1 > e.y0) || std::abs(e.ratio() - rho) > 1e-9 * rho) return std::nullopt;
+  BodyPlacement p = unit;
   p.heightScale = hs;
-  p.length = bw / w;
-  p.tail = {headRight ? box.x0 - p.length * e.x0 : box.x0 + p.length * e.x1, box.y0 - p.length * e.y0};
-  p.valid = true;
+  p.length = bw / (e.x1 - e.x0);
+  p.tail = {box.x0 - p.length * e.x0, box.y0 - p.length * e.y0};
   return p;
 }
 
 void placeInBox(const std::vector<glm::dvec2>& c, const RasterBox& box, bool headRight, double tiltDegrees,
                 std::vector<glm::dvec2>& out) {
-  if (tiltDegrees == 0.0) return placeInBox(c, box, headRight, out);
   out.clear();
-  const BoxPlacement p = placementForBox(c, box, headRight, tiltDegrees);
-  if (!p.valid) return;
-  out.resize(c.size());
-  for (std::size_t i = 0; i < c.size(); ++i) out[i] = p.apply(c[i]);
+  if (const std::optional<BodyPlacement> p = placementForBox(c, box, headRight, tiltDegrees)) p->apply(c, out);
 }
 
-BoxFrame frameForBox(const std::vector<glm::dvec2>& c, const RasterBox& box, int width, int height, bool headRight,
-                     double tiltDegrees) {
-  if (tiltDegrees == 0.0) return frameForBox(c, box, width, height, headRight);
-  if (width <= 0 || height <= 0) dataError("frameForBox: an empty mask size");
-  const BoxPlacement p = placementForBox(c, box, headRight, tiltDegrees);
-  if (!p.valid) dataError("frameForBox: degenerate outline or box, or a tilt that does not fit");
-  BoxFrame f;
-  f.frame.photoWidth = width;
-  f.frame.photoHeight = height;
-  f.frame.length = p.length;
-  f.frame.headRight = headRight;
-  f.frame.tiltDegrees = tiltDegrees;
-  f.frame.tail = p.tail - glm::dvec2(0.5);  // raster = photo + 0.5
-  f.heightScale = p.heightScale;
-  return f;
+void placeInBox(const std::vector<glm::dvec2>& c, const RasterBox& box, bool headRight,
+                std::vector<glm::dvec2>& out) {
+  placeInBox(c, box, headRight, 0.0, out);
 }
 
-FishModel placeBlendInBox(const std::vector<const CanonicalModel*>& models, std::span<const double> weights,
-                          bool headRight, double tiltDegrees, const RasterBox& box, int width, int height) {
-  std::vector<double> w(weights.size());
-  double sum = 0.0;
-  for (std::size_t i = 0; i < w.size(); ++i)
-    sum += w[i] = std::isfinite(weights[i]) ? std::max(weights[i], 0.0) : 0.0;
-  if (!(sum > 0.0)) dataError("the blend weights are all <= 0: nothing to place");
-  for (double& v : w) v /= sum;
-  std::vector<glm::dvec2> outline;
-  blendBodyOutline(makeBodyBlendBasis(models), w, /*normalise=*/true, outline);
-  const BoxFrame f = frameForBox(outline, box, width, height, headRight, tiltDegrees);
-  FromCanonicalOptions opt;
-  opt.frame = f.frame;
-  opt.heightScale = f.heightScale;
-  return fromCanonical(blend(models, w, /*normalise=*/true), opt);
+FishModel placeBlend(const std::vector<const CanonicalModel*>& models, std::span<const double> weights,
+                     const BodyPlacement& placement, int width, int height) {
+  const FromCanonicalOptions opt = placementOptions(placement, width, height);
+  return fromCanonical(blend(models, std::vector<double>(weights.begin(), weights.end()), /*normalise=*/true), opt);
 }
 
 Mask rasterizeTriangles(const std::vector<glm::dvec2>& tris, int width, int height) {

@@ -9,14 +9,17 @@
 // blend. Section depth v (world z before depthScale, see fish_model.h) is also divided by L.
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
 
+#include <glm/mat2x2.hpp>
 #include <glm/vec2.hpp>
 
 #include "fish_model.h"
 #include "image.h"
+#include "moments.h"
 #include "part.h"
 
 namespace fish {
@@ -99,9 +102,9 @@ struct FromCanonicalOptions {
   // Placement; default (photoWidth == 0): the canonical model's own frame.
   CanonicalFrame frame{};
   int sectionSamples = kCanonSectionSamples;  // ModelParams::sectionSamples of the result
-  // Stretch of the canonical y axis (heights: section offsets, u and a, outline and fin points), > 0: what
-  // frameForBox returns for a bounding-box fit that scales height and length independently. Depth (v, b) and fin
-  // depths keep the length scale.
+  // Stretch of the canonical y axis (heights: section offsets, u and a, outline and fin points), > 0: the aspect
+  // term of a fitted placement (BodyPlacement::heightScale, placementOptions). Depth (v, b) and fin depths keep the
+  // length scale.
   double heightScale = 1.0;
 };
 // A FishModel that fish::checkModel accepts: params.sections = K_c, sectionPoints = M_c, outline/fin splines that
@@ -165,56 +168,60 @@ struct RasterBox {
 };
 // Bounding box of a mask's inside pixels (pixel squares): [minx, maxx + 1] x [miny, maxy + 1]. Empty mask: DataErr.
 RasterBox maskBox(const Mask& mask);
-// Maps a canonical-frame polygon onto `box` (raster frame): its bounding box onto the box, x (tail -> snout) to the
-// right when headRight else to the left, y up -> raster y down. The paper's "model mapped onto the target's
-// bounding box". A polygon with a zero-width or zero-height box maps to an empty polygon.
-void placeInBox(const std::vector<glm::dvec2>& canonical, const RasterBox& box, bool headRight,
-                std::vector<glm::dvec2>& out);
 
-// Where fromCanonical must put a model so that its side-view body silhouette lands where placeInBox puts its
-// canonical `outline` (from blendBodyOutline) in a width x height mask: frame (axis horizontal, tilt 0, length =
-// the x scale) and heightScale (y scale / x scale). For `fishmodel fit -o OUT.glb`: the saved model renders onto the
-// target. DataErr for a degenerate outline or size.
-struct BoxFrame {
-  CanonicalFrame frame;
-  double heightScale = 1.0;
-};
-BoxFrame frameForBox(const std::vector<glm::dvec2>& outline, const RasterBox& box, int width, int height,
-                     bool headRight);
-
-// ---- Tilted placement (the joint alignment of the simplex fit) --------------------------------------------------
-// The polygon drawn as fromCanonical draws a model whose frame has tilt `tiltDegrees` (the BodyAxis convention:
-// positive puts the snout lower in the image) and height scale hs: raster = tail + L q, with
-//   q = (x cos t + hs y sin t, x sin t - hs y cos t), x negated when facing left,
-// and hs, L and tail chosen so that the drawn polygon's bounding box is `box` (hs by a fixed-point iteration on the
-// box's aspect ratio, which converges in a few steps for |t| <= 30 degrees). So the map is a similarity of the
-// height-scaled canonical polygon: a saved model (frameForBox with the same tilt) reproduces it exactly. At tilt 0
-// it is placeInBox's map. valid = false for a degenerate polygon or box, |tilt| >= 45, or when no positive hs fits
-// (a box flatter than tan |tilt|: even a line at that tilt is taller than the box).
-struct BoxPlacement {
-  bool valid = false;
+// ---- Placement of the body silhouette (the fit's alignment) --------------------------------------------------
+// Where a canonical model lands in a raster frame: a similarity (translation, rotation, one scale) of the canonical
+// frame whose y axis is first stretched by heightScale (the aspect term), x mirrored when facing left:
+//   raster = tail + length * (s (x cos t + hs y sin t), x sin t - hs y cos t),  s = +1 facing right, -1 left,
+// t = tiltDegrees in the BodyAxis convention (positive puts the snout lower in the image, either facing), hs =
+// heightScale. This is exactly where fromCanonical puts a model for the frame {tail - 0.5 (photo px), length,
+// headRight, tilt} and that heightScale (placementOptions), so a model placed by placeBlend has the placed
+// outline as its side-view silhouette. The paper does not specify any normalisation of the model against the
+// target; the fit (geom/fit.h) initialises this placement from the target's moments and optimises it with the
+// weights.
+struct BodyPlacement {
   bool headRight = true;
   double tiltDegrees = 0.0;
-  double length = 0.0;       // L, raster px per body length
-  double heightScale = 1.0;  // hs
+  double length = 1.0;       // raster px per body length, > 0
+  double heightScale = 1.0;  // > 0
   glm::dvec2 tail{0.0};      // raster position of canonical (0, 0)
   glm::dvec2 apply(glm::dvec2 canonical) const;
+  void apply(const std::vector<glm::dvec2>& canonical, std::vector<glm::dvec2>& out) const;  // out resized
+  // The linear part: raster = tail + linear() * canonical (columns: the images of canonical x and y).
+  glm::dmat2 linear() const;
+  bool valid() const;  // finite, length > 0, heightScale > 0
+  bool operator==(const BodyPlacement&) const = default;
 };
-BoxPlacement placementForBox(const std::vector<glm::dvec2>& canonical, const RasterBox& box, bool headRight,
-                             double tiltDegrees);
-// placeInBox with a tilt (exactly placeInBox at tilt 0); out is empty when the placement is not valid.
+
+// fromCanonical's frame and height scale for a placement in a width x height photo (photo px = raster - 0.5).
+// DataErr for an invalid placement or a size <= 0.
+FromCanonicalOptions placementOptions(const BodyPlacement& placement, int width, int height);
+
+// The placement that puts a canonical outline of moments `model` (canonical frame, heightScale 1) onto a target of
+// moments `target` (raster frame): the placed outline's centroid on the target's centroid + shift, its area the
+// target's times lengthFactor^2, canonical y stretched by heightScale, axis at tiltDegrees. Degenerate input (an
+// area <= 0, non-finite numbers, heightScale or lengthFactor <= 0): an invalid placement (length 0).
+BodyPlacement momentPlacement(const ShapeMoments& model, const ShapeMoments& target, bool headRight,
+                              double tiltDegrees, double heightScale = 1.0, double lengthFactor = 1.0,
+                              glm::dvec2 shift = glm::dvec2(0.0));
+
+// The placement whose drawn canonical polygon has exactly the bounding box `box` (raster frame) at the given tilt
+// and facing (hs and length solved for the box's aspect; |tilt| < 45); nullopt for a degenerate polygon or box or
+// when no positive hs fits (a box flatter than tan |tilt|). For making test targets of a known placement.
+std::optional<BodyPlacement> placementForBox(const std::vector<glm::dvec2>& canonical, const RasterBox& box,
+                                             bool headRight, double tiltDegrees = 0.0);
+// placementForBox(...)->apply(canonical); out empty when there is none.
+void placeInBox(const std::vector<glm::dvec2>& canonical, const RasterBox& box, bool headRight,
+                std::vector<glm::dvec2>& out);
 void placeInBox(const std::vector<glm::dvec2>& canonical, const RasterBox& box, bool headRight, double tiltDegrees,
                 std::vector<glm::dvec2>& out);
-// frameForBox with a tilt: frame.tiltDegrees = tiltDegrees, the rest from placementForBox (DataErr when invalid).
-BoxFrame frameForBox(const std::vector<glm::dvec2>& outline, const RasterBox& box, int width, int height,
-                     bool headRight, double tiltDegrees);
 
-// A fitted blend as a model: the blend of `weights` (non-finite or negative entries clipped to 0, then normalised;
-// all 0: DataErr) placed in a width x height photo so that its body's side-view silhouette fills `box` (raster
-// frame) the way the fit drew it (placeInBox with `tiltDegrees`): fromCanonical with frameForBox's frame and height
-// scale. `fishmodel fit -o` and the editor's "Apply" both use it, so a saved fit renders onto its target.
-FishModel placeBlendInBox(const std::vector<const CanonicalModel*>& models, std::span<const double> weights,
-                          bool headRight, double tiltDegrees, const RasterBox& box, int width, int height);
+// A fitted blend as a model: the blend of `weights` (finite, >= 0, sum > 0, else DataErr; normalised by the sum)
+// placed in a width x height photo by `placement` (raster frame of the photo): fromCanonical(blend(...),
+// placementOptions(...)). Its body's side-view silhouette is blendBodyOutline of the same weights placed by
+// `placement`. `fishmodel fit -o` and the editor's fit both save through it.
+FishModel placeBlend(const std::vector<const CanonicalModel*>& models, std::span<const double> weights,
+                     const BodyPlacement& placement, int width, int height);
 
 // CPU rasteriser (the oracle the GPU count is compared with): pixel-centre sampling, even-odd rule (above).
 Mask rasterizePolygon(const std::vector<glm::dvec2>& raster, int width, int height);

@@ -10,6 +10,7 @@
 #include <glm/geometric.hpp>
 
 #include "error.h"
+#include "moments.h"
 
 namespace fish {
 
@@ -26,42 +27,6 @@ constexpr double kDegToRad = std::numbers::pi / 180.0;
 [[noreturn]] void dataError(const std::string& msg) { throw Error(ExitCode::DataErr, msg); }
 
 inline double cross2(glm::dvec2 a, glm::dvec2 b) { return a.x * b.y - a.y * b.x; }
-
-// Area moments of a closed polygon: area, centroid, central second moments.
-struct Moments {
-  double area = 0.0;
-  glm::dvec2 centroid{0.0};
-  double mxx = 0.0, myy = 0.0, mxy = 0.0;  // central, divided by area
-};
-
-Moments polygonMoments(const std::vector<glm::dvec2>& poly) {
-  Moments m;
-  if (poly.size() < 3) return m;
-  // Shift to the vertex mean first: the formulas subtract large terms otherwise.
-  glm::dvec2 o(0.0);
-  for (const glm::dvec2 p : poly) o += p;
-  o /= static_cast<double>(poly.size());
-  double a = 0.0, cx = 0.0, cy = 0.0, ixx = 0.0, iyy = 0.0, ixy = 0.0;
-  for (std::size_t i = 0; i < poly.size(); ++i) {
-    const glm::dvec2 p = poly[i] - o, q = poly[(i + 1) % poly.size()] - o;
-    const double c = cross2(p, q);
-    a += c;
-    cx += (p.x + q.x) * c;
-    cy += (p.y + q.y) * c;
-    ixx += (p.x * p.x + p.x * q.x + q.x * q.x) * c;
-    iyy += (p.y * p.y + p.y * q.y + q.y * q.y) * c;
-    ixy += (p.x * q.y + 2.0 * p.x * p.y + 2.0 * q.x * q.y + q.x * p.y) * c;
-  }
-  a *= 0.5;
-  if (std::abs(a) < 1e-12) return m;
-  m.area = a;
-  const glm::dvec2 c(cx / (6.0 * a), cy / (6.0 * a));
-  m.centroid = o + c;
-  m.mxx = ixx / (12.0 * a) - c.x * c.x;
-  m.myy = iyy / (12.0 * a) - c.y * c.y;
-  m.mxy = ixy / (24.0 * a) - c.x * c.y;
-  return m;
-}
 
 bool pointInPolygon(const std::vector<glm::dvec2>& poly, glm::dvec2 p) {
   bool in = false;
@@ -117,12 +82,12 @@ void project(const std::vector<glm::dvec2>& poly, const AxisFrame& f, std::vecto
 }
 
 // Principal direction of the polygon's area (unit, non-negative x) and the anisotropy (major / minor moment).
-glm::dvec2 principalDirection(const Moments& m, double& anisotropy) {
-  const double tr = m.mxx + m.myy, det = m.mxx * m.myy - m.mxy * m.mxy;
+glm::dvec2 principalDirection(const ShapeMoments& m, double& anisotropy) {
+  const double tr = m.xx + m.yy, det = m.xx * m.yy - m.xy * m.xy;
   const double disc = std::sqrt(std::max(0.0, 0.25 * tr * tr - det));
   const double l1 = 0.5 * tr + disc, l2 = 0.5 * tr - disc;
   anisotropy = l2 > 0.0 ? l1 / l2 : std::numeric_limits<double>::infinity();
-  const double theta = 0.5 * std::atan2(2.0 * m.mxy, m.mxx - m.myy);
+  const double theta = 0.5 * std::atan2(2.0 * m.xy, m.xx - m.yy);
   glm::dvec2 d(std::cos(theta), std::sin(theta));
   if (d.x < 0.0) d = -d;
   return d;
@@ -367,7 +332,7 @@ void attachFin(const FishModel& m, const std::vector<glm::dvec2>& body, FinModel
   const std::vector<glm::dvec2> pts = resampleBySpacing(fin.outline, 1.0);
   const std::size_t n = pts.size();
   std::vector<char> flag(n, 0);
-  const Moments fm = polygonMoments(pts);
+  const ShapeMoments fm = polygonMoments(pts);
   const bool onFlank = pointInPolygon(body, fm.centroid);
   if (onFlank) {
     const glm::dvec2 d = m.axis.direction();
@@ -511,7 +476,7 @@ ClosedBSpline ellipseSection(double a, double b, int controlPoints) {
 
 bool headRightFromOutline(const ClosedBSpline& outline) {
   const std::vector<glm::dvec2> poly = densePolyline(outline);
-  const Moments m = polygonMoments(poly);
+  const ShapeMoments m = polygonMoments(poly);
   double aniso = 0.0;
   glm::dvec2 e = principalDirection(m, aniso);
   const double tilt = std::atan2(e.y, e.x) / kDegToRad;
@@ -522,8 +487,8 @@ bool headRightFromOutline(const ClosedBSpline& outline) {
 BodyAxis computeBodyAxis(const ClosedBSpline& outline, const ModelParams& params,
                          const std::optional<glm::dvec2>& caudalCentroid) {
   const std::vector<glm::dvec2> poly = densePolyline(outline);
-  const Moments m = polygonMoments(poly);
-  if (!(std::abs(m.area) > 0.0)) dataError("the body outline encloses no area");
+  const ShapeMoments m = polygonMoments(poly);
+  if (!(m.area > 0.0)) dataError("the body outline encloses no area");
   double aniso = 0.0;
   glm::dvec2 e = principalDirection(m, aniso);  // non-negative x
   double autoTilt = std::atan2(e.y, e.x) / kDegToRad;

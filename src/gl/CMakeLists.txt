@@ -9,6 +9,8 @@ fish_embed_files(fish_shaders NAME fish::gl::embeddedShader FILES
   ${PROJECT_SOURCE_DIR}/shaders/lines.frag
   ${PROJECT_SOURCE_DIR}/shaders/silhouette2d.vert
   ${PROJECT_SOURCE_DIR}/shaders/silhouette2d.frag
+  ${PROJECT_SOURCE_DIR}/shaders/silhouette_bits.vert
+  ${PROJECT_SOURCE_DIR}/shaders/silhouette_bits.frag
   ${PROJECT_SOURCE_DIR}/shaders/xor_count.vert
   ${PROJECT_SOURCE_DIR}/shaders/xor_count.frag
   ${PROJECT_SOURCE_DIR}/shaders/xor_count.comp)

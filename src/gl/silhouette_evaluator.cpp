@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <array>
+#include <bit>
+#include <cstddef>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -30,24 +32,6 @@ PixelBox maskBounds(const Mask& mask) {
     }
   }
   return box.empty() ? PixelBox{} : box;
-}
-
-Placement fitToBox(glm::dvec2 modelMin, glm::dvec2 modelMax, const PixelBox& target, bool modelYUp, bool mirrorX) {
-  Placement p;
-  const glm::dvec2 lo(target.x0, target.y0), hi(target.x1, target.y1);
-  for (int a = 0; a < 2; ++a) {
-    const double extent = modelMax[a] - modelMin[a];
-    const bool flip = a == 1 ? modelYUp : mirrorX;
-    if (!(extent > 0.0)) {
-      p.scale[a] = 0.0;
-      p.offset[a] = 0.5 * (lo[a] + hi[a]);
-      continue;
-    }
-    const double s = (hi[a] - lo[a]) / extent;
-    p.scale[a] = flip ? -s : s;
-    p.offset[a] = flip ? hi[a] + s * modelMin[a] : lo[a] - s * modelMin[a];
-  }
-  return p;
 }
 
 std::string_view countPathName(CountPath path) {
@@ -79,6 +63,7 @@ class EvalStateScope {
     glGetBooleanv(GL_COLOR_WRITEMASK, m_colorMask);
     glGetFloatv(GL_COLOR_CLEAR_VALUE, m_clearColor);
     glGetIntegerv(GL_ACTIVE_TEXTURE, &m_activeTexture);
+    glGetIntegerv(GL_LOGIC_OP_MODE, &m_logicOp);
     for (int u = 0; u < 2; ++u) {
       glActiveTexture(GL_TEXTURE0 + u);
       glGetIntegerv(GL_TEXTURE_BINDING_2D, &m_textures[u]);
@@ -100,6 +85,7 @@ class EvalStateScope {
     glBindVertexArray(static_cast<GLuint>(m_vertexArray));
     glColorMask(m_colorMask[0], m_colorMask[1], m_colorMask[2], m_colorMask[3]);
     glClearColor(m_clearColor[0], m_clearColor[1], m_clearColor[2], m_clearColor[3]);
+    glLogicOp(static_cast<GLenum>(m_logicOp));
     for (int u = 0; u < 2; ++u) {
       glBindTextureUnit(u, static_cast<GLuint>(m_textures[u]));
       glBindSampler(u, static_cast<GLuint>(m_samplers[u]));
@@ -115,6 +101,7 @@ class EvalStateScope {
   std::array<GLboolean, k_caps.size()> m_enabled{};
   GLint m_drawFramebuffer = 0, m_readFramebuffer = 0, m_viewport[4] = {}, m_scissor[4] = {};
   GLint m_program = 0, m_vertexArray = 0, m_activeTexture = 0, m_textures[2] = {}, m_samplers[2] = {}, m_ssbo = 0;
+  GLint m_logicOp = GL_COPY;
   GLboolean m_colorMask[4] = {};
   GLfloat m_clearColor[4] = {};
 };
@@ -122,12 +109,13 @@ class EvalStateScope {
 }  // namespace
 
 // What is drawn and counted lives in a frame: a window `box` of the target (target pixels) with its own silhouette
-// framebuffer and copy of the target. Two of them: the whole target, and its bounding box. The default placement
-// never leaves the box, so evaluations use the box frame: a smaller framebuffer has fewer llvmpipe tiles to set up
-// and clear (fit_bench: 176 vs 227 us per evaluation at 341x213 on the paper's setting).
+// framebuffer and copy of the target. Two of them: the whole target, and its bounding box. A silhouette near the
+// target stays inside the box, so most evaluations use the box frame: a smaller framebuffer has fewer llvmpipe
+// tiles to set up and clear (fit_bench: 176 vs 227 us per evaluation at 341x213 on the paper's setting).
 struct EvalFrame {
   PixelBox box;             // target pixels covered; frame pixel (0, 0) = target pixel (box.x0, box.y0)
   RenderTarget silhouette;  // R8, box size
+  RenderTarget bits;        // R32UI, box size, for batches (made on first use)
   Texture2D targetTexture;  // R8, the target mask inside the box
   Framebuffer empty;        // no attachments: the occlusion pass samples the silhouette texture without a loop
 
@@ -150,19 +138,27 @@ struct EvalFrame {
   bool holds(const PixelBox& r) const { return r.x0 >= box.x0 && r.y0 >= box.y0 && r.x1 <= box.x1 && r.y1 <= box.y1; }
 };
 
+// One vertex of a batch: position (target pixels) and the silhouette's bit.
+struct BitVertex {
+  glm::vec2 position;
+  std::uint32_t bit;
+};
+
 struct SilhouetteEvaluator::Impl {
   EvalFrame frames[2];  // 0: the whole target, 1: its bounding box
-  Program drawProgram, xorProgram, computeProgram;
-  VertexArray triangles, noAttributes;
-  Buffer vertices, indices, counter;
-  std::size_t vertexCapacity = 0, indexCapacity = 0;
+  Program drawProgram, xorProgram, computeProgram, bitsProgram;
+  VertexArray triangles, noAttributes, bitTriangles;
+  Buffer vertices, indices, counter, bitVertices;
+  std::size_t vertexCapacity = 0, indexCapacity = 0, bitVertexCapacity = 0;
   std::vector<std::uint32_t> uploadedIndices;  // skip the index upload when the topology is unchanged
   Query query;
   std::vector<std::uint8_t> readback;
+  std::vector<std::uint32_t> bitReadback;
+  std::vector<BitVertex> batch;
 };
 
-SilhouetteEvaluator::SilhouetteEvaluator(const Mask& target, bool modelYUp, CountPath path)
-    : m_impl(std::make_unique<Impl>()), m_target(target), m_modelYUp(modelYUp), m_path(path) {
+SilhouetteEvaluator::SilhouetteEvaluator(const Mask& target, CountPath path)
+    : m_impl(std::make_unique<Impl>()), m_target(target), m_path(path) {
   if (target.empty() || target.data.size() != static_cast<std::size_t>(target.width) * target.height)
     throw Error(ExitCode::DataErr, "silhouette target mask is empty");
   for (std::uint8_t& v : m_target.data) v = v != 0 ? 255 : 0;
@@ -180,15 +176,23 @@ SilhouetteEvaluator::SilhouetteEvaluator(const Mask& target, bool modelYUp, Coun
                                       "xor_count.frag");
   const Shader cs = Shader::compile(GL_COMPUTE_SHADER, shaderSource("xor_count.comp"), "xor_count.comp");
   g.computeProgram = Program::link({&cs}, "xor_count.comp");
+  g.bitsProgram = Program::fromSources(shaderSource("silhouette_bits.vert"), "silhouette_bits.vert",
+                                       shaderSource("silhouette_bits.frag"), "silhouette_bits.frag");
 
   g.vertices = Buffer::create();
   g.indices = Buffer::create();
   g.counter = Buffer::create();
+  g.bitVertices = Buffer::create();
   const GLuint zero = 0;
   g.counter.setData(&zero, sizeof zero, GL_DYNAMIC_READ);
   g.triangles = VertexArray::create();
   g.noAttributes = VertexArray::create();
   g.triangles.setAttribute(0, 0, 2, GL_FLOAT, 0);
+  g.bitTriangles = VertexArray::create();
+  g.bitTriangles.setAttribute(0, 0, 2, GL_FLOAT, offsetof(BitVertex, position));
+  glEnableVertexArrayAttrib(g.bitTriangles.id(), 1);
+  glVertexArrayAttribIFormat(g.bitTriangles.id(), 1, 1, GL_UNSIGNED_INT, offsetof(BitVertex, bit));
+  glVertexArrayAttribBinding(g.bitTriangles.id(), 1, 0);
   GLuint q = 0;
   glCreateQueries(GL_SAMPLES_PASSED, 1, &q);
   g.query = Query(q);
@@ -198,6 +202,11 @@ SilhouetteEvaluator::~SilhouetteEvaluator() = default;
 
 namespace {
 
+void checkPoints(std::span<const glm::vec2> positions) {
+  for (const glm::vec2& p : positions)
+    if (!std::isfinite(p.x) || !std::isfinite(p.y)) throw Error(ExitCode::DataErr, "silhouette: non-finite vertex");
+}
+
 void checkTriangles(std::span<const glm::vec2> positions, std::span<const std::uint32_t> indices) {
   if (indices.size() % 3 != 0)
     throw Error(ExitCode::DataErr, "silhouette: index count " + std::to_string(indices.size()) +
@@ -206,60 +215,56 @@ void checkTriangles(std::span<const glm::vec2> positions, std::span<const std::u
     if (i >= positions.size())
       throw Error(ExitCode::DataErr, "silhouette: index " + std::to_string(i) + " out of range (" +
                                          std::to_string(positions.size()) + " vertices)");
-  for (const glm::vec2& p : positions)
-    if (!std::isfinite(p.x) || !std::isfinite(p.y)) throw Error(ExitCode::DataErr, "silhouette: non-finite vertex");
+  checkPoints(positions);
 }
 
-// Region to clear and count: the target's box, grown by the placed model's box (rounded outward), in the image.
-PixelBox countRegion(const PixelBox& targetBox, const Placement& pl, std::span<const glm::vec2> positions,
-                     std::span<const std::uint32_t> indices, int width, int height) {
-  PixelBox r = targetBox;
-  if (indices.empty()) return r;
+// Grows `r` (target pixels) by the pixels points can cover, rounded outward, clipped to the image.
+template <class Points>
+void growRegion(PixelBox& r, const Points& points, int width, int height) {
   double x0 = std::numeric_limits<double>::infinity(), y0 = x0, x1 = -x0, y1 = -x0;
-  for (std::uint32_t i : indices) {
-    const glm::dvec2 p = pl.apply(glm::dvec2(positions[i]));
-    x0 = std::min(x0, p.x), x1 = std::max(x1, p.x), y0 = std::min(y0, p.y), y1 = std::max(y1, p.y);
+  bool any = false;
+  for (const glm::vec2& p : points) {
+    x0 = std::min(x0, double(p.x)), x1 = std::max(x1, double(p.x));
+    y0 = std::min(y0, double(p.y)), y1 = std::max(y1, double(p.y));
+    any = true;
   }
+  if (!any) return;
   auto clampi = [](double v, int hi) { return static_cast<int>(std::clamp(v, 0.0, double(hi))); };
   // Pixel c can be covered only when its centre c + 0.5 is in [lo, hi]; the 0.01 px margin is wider than the
-  // driver's vertex snapping (1/256 px on llvmpipe) and float rounding. The default placement maps the model's box
-  // exactly onto the target's, so the region is then the target's box.
+  // driver's vertex snapping (1/256 px on llvmpipe) and float rounding.
   r.x0 = std::min(r.x0, clampi(std::ceil(x0 - 0.51), width));
   r.y0 = std::min(r.y0, clampi(std::ceil(y0 - 0.51), height));
   r.x1 = std::max(r.x1, clampi(std::floor(x1 - 0.49) + 1, width));
   r.y1 = std::max(r.y1, clampi(std::floor(y1 - 0.49) + 1, height));
-  return r;
 }
+
+// The indexed vertices of a triangle list.
+struct IndexedPoints {
+  std::span<const glm::vec2> positions;
+  std::span<const std::uint32_t> indices;
+  struct It {
+    const IndexedPoints* p;
+    std::size_t i;
+    const glm::vec2& operator*() const { return p->positions[p->indices[i]]; }
+    It& operator++() { return ++i, *this; }
+    bool operator!=(const It& o) const { return i != o.i; }
+  };
+  It begin() const { return {this, 0}; }
+  It end() const { return {this, indices.size()}; }
+};
 
 }  // namespace
 
-Placement SilhouetteEvaluator::placementFor(std::span<const glm::vec2> positions,
-                                            std::span<const std::uint32_t> indices) const {
-  glm::dvec2 lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
-  for (std::uint32_t i : indices) {
-    if (i >= positions.size()) continue;  // checked by the callers that draw
-    lo = glm::min(lo, glm::dvec2(positions[i]));
-    hi = glm::max(hi, glm::dvec2(positions[i]));
-  }
-  if (indices.empty()) lo = hi = glm::dvec2(0.0);
-  return fitToBox(lo, hi, m_targetBox, m_modelYUp, m_mirrorX);
-}
-
 std::uint64_t SilhouetteEvaluator::error(std::span<const glm::vec2> positions, std::span<const std::uint32_t> indices) {
-  checkTriangles(positions, indices);
-  return error(positions, indices, placementFor(positions, indices));
-}
-
-std::uint64_t SilhouetteEvaluator::error(std::span<const glm::vec2> positions, std::span<const std::uint32_t> indices,
-                                         const Placement& placement) {
   checkTriangles(positions, indices);
   ++m_evaluations;
   Impl& g = *m_impl;
-  const PixelBox region = countRegion(m_targetBox, placement, positions, indices, m_target.width, m_target.height);
+  PixelBox region = m_targetBox;
+  growRegion(region, IndexedPoints{positions, indices}, m_target.width, m_target.height);
   EvalStateScope scope;
   const int frameIndex = g.frames[1].holds(region) ? 1 : 0;
   const EvalFrame& frame = g.frames[frameIndex];
-  drawSilhouette(positions, indices, placement, region, frameIndex);
+  drawSilhouette(positions, indices, region, frameIndex);
   const int w = region.width(), h = region.height();
   const int fx = region.x0 - frame.box.x0, fy = region.y0 - frame.box.y0;  // region in frame pixels
   switch (m_path) {
@@ -308,27 +313,111 @@ std::uint64_t SilhouetteEvaluator::error(std::span<const glm::vec2> positions, s
   return 0;
 }
 
-Mask SilhouetteEvaluator::render(std::span<const glm::vec2> positions, std::span<const std::uint32_t> indices) {
-  checkTriangles(positions, indices);
-  return render(positions, indices, placementFor(positions, indices));
+void SilhouetteEvaluator::polygonErrors(std::span<const std::span<const glm::vec2>> polygons,
+                                        std::span<std::uint64_t> out) {
+  if (out.size() != polygons.size())
+    throw Error(ExitCode::Usage, "silhouette: " + std::to_string(out.size()) + " results for " +
+                                     std::to_string(polygons.size()) + " polygons");
+  for (const std::span<const glm::vec2>& p : polygons) {
+    if (p.size() < 3 || p.size() != polygons.front().size())
+      throw Error(ExitCode::DataErr, "silhouette: a batch needs polygons of one size >= 3, got " +
+                                         std::to_string(p.size()) + " and " +
+                                         std::to_string(polygons.front().size()) + " vertices");
+    checkPoints(p);
+  }
+  for (std::size_t i = 0; i < polygons.size(); i += kBatchBits) {
+    const std::size_t n = std::min(kBatchBits, polygons.size() - i);
+    polygonErrorsGroup(polygons.subspan(i, n), out.subspan(i, n));
+  }
 }
 
-Mask SilhouetteEvaluator::render(std::span<const glm::vec2> positions, std::span<const std::uint32_t> indices,
-                                 const Placement& placement) {
+void SilhouetteEvaluator::polygonErrorsGroup(std::span<const std::span<const glm::vec2>> polys,
+                                             std::span<std::uint64_t> out) {
+  Impl& g = *m_impl;
+  m_evaluations += polys.size();
+  PixelBox region = m_targetBox;
+  for (const std::span<const glm::vec2>& p : polys) growRegion(region, p, m_target.width, m_target.height);
+  // Bit 31: polygon 0 as a fan; bit k: the quads between polygon k's edges and polygon 0's.
+  constexpr std::uint32_t kBaseBit = 31;
+  g.batch.clear();
+  const std::span<const glm::vec2> base = polys[0];
+  const std::size_t n = base.size();
+  for (std::size_t i = 1; i + 1 < n; ++i)
+    for (const glm::vec2& v : {base[0], base[i], base[i + 1]}) g.batch.push_back({v, kBaseBit});
+  for (std::size_t k = 1; k < polys.size(); ++k) {
+    const std::span<const glm::vec2> q = polys[k];
+    const std::uint32_t bit = static_cast<std::uint32_t>(k - 1);
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t j = (i + 1) % n;
+      if (q[i] == base[i] && q[j] == base[j]) continue;  // an empty quad
+      for (const glm::vec2& v : {base[i], base[j], q[j], base[i], q[j], q[i]}) g.batch.push_back({v, bit});
+    }
+  }
+  EvalStateScope scope;
+  const int frameIndex = g.frames[1].holds(region) ? 1 : 0;
+  EvalFrame& frame = g.frames[frameIndex];
+  if (frame.bits.empty()) frame.bits = RenderTarget::create(frame.silhouette.size(), GL_R32UI, 0);
+  frame.bits.framebuffer().bind(GL_FRAMEBUFFER);
+  const glm::ivec2 size = frame.bits.size();
+  const int fx = region.x0 - frame.box.x0, fy = region.y0 - frame.box.y0, w = region.width(), h = region.height();
+  glViewport(0, 0, size.x, size.y);
+  glScissor(fx, fy, w, h);
+  const GLuint zero[4] = {0, 0, 0, 0};
+  glClearBufferuiv(GL_COLOR, 0, zero);
+  const std::size_t bytes = g.batch.size() * sizeof(BitVertex);
+  if (bytes > g.bitVertexCapacity) {
+    g.bitVertexCapacity = std::max(bytes, 2 * g.bitVertexCapacity);
+    g.bitVertices.setData(nullptr, g.bitVertexCapacity, GL_STREAM_DRAW);
+    g.bitTriangles.setVertexBuffer(0, g.bitVertices, 0, sizeof(BitVertex));
+  }
+  g.bitVertices.setSubData(0, g.batch.data(), bytes);
+  g.bitsProgram.use();
+  g.bitsProgram.setUniform("u_origin", glm::vec2(frame.box.x0, frame.box.y0));
+  g.bitsProgram.setUniform("u_size", glm::vec2(size));
+  g.bitTriangles.bind();
+  glEnable(GL_COLOR_LOGIC_OP);
+  glLogicOp(GL_XOR);
+  glDrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(g.batch.size()));
+  g.bitReadback.resize(static_cast<std::size_t>(w) * h);
+  frame.bits.framebuffer().read(fx, fy, w, h, GL_RED_INTEGER, GL_UNSIGNED_INT, g.bitReadback.data(),
+                                g.bitReadback.size() * sizeof(std::uint32_t));
+  // Per pixel: m = polygon 0's mismatch with the target (bit 31 ^ target); a set bit k flips polygon k + 1's
+  // coverage relative to polygon 0, so it counts 1 - 2 m on top of polygon 0's count.
+  std::uint64_t base0 = 0;
+  std::array<std::int64_t, kBatchBits> delta{};
+  for (int y = 0; y < h; ++y) {
+    const std::uint32_t* a = g.bitReadback.data() + static_cast<std::size_t>(y) * w;
+    const std::uint8_t* t = m_target.data.data() + static_cast<std::size_t>(region.y0 + y) * m_target.width + region.x0;
+    for (int x = 0; x < w; ++x) {
+      const std::uint32_t v = a[x];
+      const bool m = ((v >> kBaseBit) != 0) != (t[x] != 0);
+      base0 += m;
+      std::uint32_t d = v & ~(1u << kBaseBit);
+      if (d == 0) continue;
+      const int s = m ? -1 : 1;
+      for (; d != 0; d &= d - 1) delta[static_cast<std::size_t>(std::countr_zero(d))] += s;
+    }
+  }
+  out[0] = base0;
+  for (std::size_t k = 1; k < polys.size(); ++k)
+    out[k] = static_cast<std::uint64_t>(static_cast<std::int64_t>(base0) + delta[k - 1]);
+}
+
+Mask SilhouetteEvaluator::render(std::span<const glm::vec2> positions, std::span<const std::uint32_t> indices) {
   checkTriangles(positions, indices);
   Mask out(m_target.width, m_target.height);
   {
     EvalStateScope scope;
-    drawSilhouette(positions, indices, placement, PixelBox{0, 0, m_target.width, m_target.height}, 0);
-    m_impl->frames[0].silhouette.framebuffer().read(0, 0, out.width, out.height, GL_RED, GL_UNSIGNED_BYTE, out.data.data(),
-                                          out.data.size());
+    drawSilhouette(positions, indices, PixelBox{0, 0, m_target.width, m_target.height}, 0);
+    m_impl->frames[0].silhouette.framebuffer().read(0, 0, out.width, out.height, GL_RED, GL_UNSIGNED_BYTE,
+                                                    out.data.data(), out.data.size());
   }
   for (std::uint8_t& v : out.data) v = v >= 128 ? 255 : 0;
   return out;
 }
 
 void SilhouetteEvaluator::drawSilhouette(std::span<const glm::vec2> positions, std::span<const std::uint32_t> indices,
-                                         const Placement& pl, const PixelBox& region, int frameIndex) {
+                                         const PixelBox& region, int frameIndex) {
   Impl& g = *m_impl;
   const EvalFrame& frame = g.frames[frameIndex];
   frame.silhouette.framebuffer().bind(GL_FRAMEBUFFER);
@@ -361,200 +450,72 @@ void SilhouetteEvaluator::drawSilhouette(std::span<const glm::vec2> positions, s
   }
   g.drawProgram.use();
   // Target pixels -> frame pixels: shift by the frame's origin.
-  g.drawProgram.setUniform("u_map", glm::vec4(pl.scale.x, pl.scale.y, pl.offset.x - frame.box.x0,
-                                              pl.offset.y - frame.box.y0));
+  g.drawProgram.setUniform("u_map", glm::vec4(1.0f, 1.0f, -float(frame.box.x0), -float(frame.box.y0)));
   g.drawProgram.setUniform("u_size", glm::vec2(size));
   g.triangles.bind();
   glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(indices.size()), GL_UNSIGNED_INT, nullptr);
 }
 
-// ---- BodyBlendObjective / fitBodyBlend ----
+// ---- GpuSilhouetteObjective ----
 
-namespace {
+GpuSilhouetteObjective::GpuSilhouetteObjective(const Mask& target, CountPath path) : m_evaluator(target, path) {}
 
-BodyBlendBasis checkedBasis(const std::vector<const CanonicalModel*>& models) {
-  if (models.empty()) throw Error(ExitCode::Usage, "body fit: no models to blend");
-  return makeBodyBlendBasis(models);
+void GpuSilhouetteObjective::triangles(const std::vector<glm::dvec2>& outline, std::vector<glm::vec2>& out) {
+  out.clear();
+  if (outline.size() < 6) return;
+  outlineTriangles(outline, m_tris);
+  out.resize(m_tris.size());
+  for (std::size_t i = 0; i < m_tris.size(); ++i) out[i] = glm::vec2(m_tris[i]);
 }
 
-}  // namespace
-
-BodyBlendObjective::BodyBlendObjective(const std::vector<const CanonicalModel*>& models, const Mask& target,
-                                       CountPath path)
-    : m_basis(checkedBasis(models)), m_evaluator(target, /*modelYUp=*/true, path) {
-  const PixelBox& b = m_evaluator.targetBox();
-  m_box = RasterBox{double(b.x0), double(b.y0), double(b.x1), double(b.y1)};
-}
-
-void BodyBlendObjective::triangles(std::span<const double> w) {
-  if (w.size() != models())
-    throw Error(ExitCode::Usage, "body fit: " + std::to_string(w.size()) + " weights for " +
-                                     std::to_string(models()) + " models");
-  blendBodyOutline(m_basis, w, /*normalise=*/true, m_outline);
-  m_triangles.clear();
-  if (m_tilt != 0.0 && !m_outline.empty()) {
-    placeInBox(m_outline, m_box, headRight(), m_tilt, m_placed);  // raster frame: drawn with an identity placement
-    if (!m_placed.empty()) outlineTriangles(m_placed, m_triangles);
-  } else if (!m_outline.empty()) {
-    outlineTriangles(m_outline, m_triangles);
-  }
-  m_positions.resize(m_triangles.size());
-  for (std::size_t i = 0; i < m_triangles.size(); ++i) m_positions[i] = glm::vec2(m_triangles[i]);
-  if (m_indices.size() != m_positions.size()) {
-    m_indices.resize(m_positions.size());
-    for (std::size_t i = 0; i < m_indices.size(); ++i) m_indices[i] = static_cast<std::uint32_t>(i);
-  }
-}
-
-double BodyBlendObjective::operator()(std::span<const double> w) {
-  triangles(w);
-  // A weight sum of 0 (only the paper's unconstrained descent can get there) has no outline: E = target area.
-  if (m_tilt != 0.0) return static_cast<double>(m_evaluator.error(m_positions, m_indices, Placement{}));
-  return static_cast<double>(m_evaluator.error(m_positions, m_indices));
-}
-
-Mask BodyBlendObjective::render(std::span<const double> w) {
-  triangles(w);
-  if (m_tilt != 0.0) return m_evaluator.render(m_positions, m_indices, Placement{});
-  return m_evaluator.render(m_positions, m_indices);
-}
-
-BodyFitResult fitBodyBlend(const std::vector<const CanonicalModel*>& models, const Mask& target,
-                           const BodyFitOptions& options) {
-  const bool paper = options.method == kPaperMethod;
-  if (!paper && options.method != kSimplexMethod)
-    throw Error(ExitCode::Usage, "unknown fit method '" + options.method + "' (use " + std::string(kPaperMethod) +
-                                     " or " + std::string(kSimplexMethod) + ")");
-  if (!(options.eps > 0.0) || !std::isfinite(options.eps))
-    throw Error(ExitCode::Usage, "eps must be a positive number");
-  if (!(options.step > 0.0) || !std::isfinite(options.step))
-    throw Error(ExitCode::Usage, "step must be a positive number");
-  if (options.iterations < -1) throw Error(ExitCode::Usage, "iterations must be >= 0");
-
-  BodyBlendObjective objective(models, target, options.path);
-  std::vector<double> uniform(models.size(), 1.0 / static_cast<double>(models.size()));
-  if (!options.start.empty()) {
-    if (options.start.size() != models.size())
-      throw Error(ExitCode::Usage, "body fit: " + std::to_string(options.start.size()) + " start weights for " +
-                                       std::to_string(models.size()) + " models");
-    double sum = 0.0;
-    for (double w : options.start) {
-      if (!std::isfinite(w) || w < 0.0)
-        throw Error(ExitCode::DataErr, "start weights must be finite and >= 0, got " + std::to_string(w));
-      sum += w;
+void GpuSilhouetteObjective::errors(std::span<const std::vector<glm::dvec2>> outlines, std::span<double> out) {
+  if (out.size() != outlines.size()) throw Error(ExitCode::Software, "silhouette objective: result size mismatch");
+  if (m_soups.size() < outlines.size()) m_soups.resize(outlines.size());
+  if (!m_batched) {
+    for (std::size_t i = 0; i < outlines.size(); ++i) {
+      triangles(outlines[i], m_soups[i]);
+      if (m_indices.size() != m_soups[i].size()) {
+        m_indices.resize(m_soups[i].size());
+        for (std::size_t k = 0; k < m_indices.size(); ++k) m_indices[k] = static_cast<std::uint32_t>(k);
+      }
+      out[i] = static_cast<double>(m_evaluator.error(m_soups[i], m_indices));
     }
-    if (!(sum > 0.0)) throw Error(ExitCode::DataErr, "start weights sum to 0");
-    uniform = options.start;
+    return;
   }
-  BodyFitResult r;
-  r.method = options.method;
-  const auto t0 = std::chrono::steady_clock::now();
-  // Facing: the target mask does not say which end is the head; the lower E of both at the start decides.
-  objective.setHeadRight(false);
-  const double eLeft = objective(uniform);
-  objective.setHeadRight(true);
-  const double eRight = objective(uniform);
-  r.headRight = eRight <= eLeft;
-  objective.setHeadRight(r.headRight);
-  std::int64_t evaluations = 2;
-
-  const Objective f = [&objective, &evaluations](std::span<const double> w) {
-    ++evaluations;
-    return objective(w);
-  };
-  // Every phase reports through one callback with one running iteration number; errors and evaluationsAt grow with it.
-  int iteration = 0;
-  bool cancelled = false;
-  auto record = [&](double e, std::span<const double> w) {
-    r.errors.push_back(e);
-    r.evaluationsAt.push_back(evaluations);
-    ++iteration;
-    if (options.callback && !options.callback(iteration, e, w)) cancelled = true;
-    return !cancelled;
-  };
-  const IterationCallback phaseCallback = [&](int, double e, std::span<const double> w) { return record(e, w); };
-  const std::int64_t startEvaluations = evaluations + 1;  // the facing test and E(w0)
-  if (options.iterations == 0) {
-    r.weights = uniform;
-    r.errors = {std::min(eLeft, eRight)};
-    r.evaluationsAt = {evaluations};
-  } else if (paper) {
-    r.evaluationsAt = {startEvaluations};
-    OptimizeResult o = paperGradientDescent(f, uniform, options.eps, options.step,
-                                            options.iterations < 0 ? 315 : options.iterations,
-                                            [&](int it, double e, std::span<const double> w) {
-                                              r.evaluationsAt.push_back(evaluations);
-                                              return !options.callback || options.callback(it, e, w);
-                                            });
-    r.weights = std::move(o.weights);
-    r.errors = std::move(o.errors);
-    r.iterations = o.iterations;
-    r.cancelled = o.cancelled;
-  } else {
-    SimplexDescentOptions so;
-    if (options.iterations > 0) so.iterations = options.iterations;
-    std::vector<double> w;
-    double e = 0.0;
-    auto weightsPhase = [&](const SimplexDescentOptions& opt, bool first) {
-      OptimizeResult o = simplexDescent(f, first ? uniform : w, opt, phaseCallback);
-      if (first) {  // E(w0) opens the error list
-        r.errors.insert(r.errors.begin(), o.errors.front());
-        r.evaluationsAt.insert(r.evaluationsAt.begin(), startEvaluations);
-      }
-      if (!o.errors.empty() && (first || o.errors.back() < e)) {
-        w = std::move(o.weights);
-        e = o.errors.back();
-      }
-    };
-    // Tilt pattern search with the weights held: +-step from the current tilt, kept while it improves, then half the
-    // step. One iteration per step size.
-    auto tiltPhase = [&](double firstStep, double lastStep) {
-      for (double step = firstStep; step >= lastStep && !cancelled; step *= 0.5) {
-        for (bool moved = true; moved;) {
-          moved = false;
-          for (const double dir : {1.0, -1.0}) {
-            const double t = objective.tiltDegrees() + dir * step;
-            if (std::abs(t) > kMaxFitTilt) continue;
-            const double keep = objective.tiltDegrees();
-            objective.setTiltDegrees(t);
-            const double et = f(w);
-            if (et < e) {
-              e = et;
-              moved = true;
-              break;
-            }
-            objective.setTiltDegrees(keep);
-          }
-        }
-        record(e, w);
-      }
-    };
-    weightsPhase(so, true);
-    if (options.jointTilt && !cancelled) {
-      // Alternate: tilt with the weights held, then the weights from there with a fine probe, while a round gains.
-      SimplexDescentOptions fine = so;
-      fine.tryVertices = false;
-      fine.initialProbe = 0.02;
-      fine.minProbe = std::min(fine.minProbe, fine.initialProbe);
-      double step = 2.0;
-      for (int round = 0; round < 4 && !cancelled; ++round) {
-        const double before = e;
-        tiltPhase(step, 1.0 / 64.0);
-        if (!cancelled) weightsPhase(fine, false);
-        step = 0.5;
-        if (!(e < before)) break;
-      }
+  // Outlines without a silhouette count the target's area; the rest go in batches of one size (an outline of
+  // another size than the first, which placed body outlines never are, on its own).
+  m_spans.clear();
+  m_batchIndex.clear();
+  for (std::size_t i = 0; i < outlines.size(); ++i) {
+    if (outlines[i].size() < 6) {
+      out[i] = static_cast<double>(m_evaluator.targetArea());
+      continue;
     }
-    r.weights = std::move(w);
-    r.iterations = iteration;
-    r.cancelled = cancelled;
-    r.tiltDegrees = objective.tiltDegrees();
+    std::vector<glm::vec2>& f = m_soups[i];
+    f.resize(outlines[i].size());
+    for (std::size_t k = 0; k < f.size(); ++k) f[k] = glm::vec2(outlines[i][k]);
+    if (!m_spans.empty() && f.size() != m_spans.front().size()) {
+      std::uint64_t e = 0;
+      const std::span<const glm::vec2> one(f);
+      m_evaluator.polygonErrors(std::span<const std::span<const glm::vec2>>(&one, 1), std::span<std::uint64_t>(&e, 1));
+      out[i] = static_cast<double>(e);
+      continue;
+    }
+    m_spans.push_back(f);
+    m_batchIndex.push_back(i);
   }
-  r.evaluations = evaluations;
-  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  r.silhouette = objective.render(r.weights);
-  r.iou = iou(r.silhouette, objective.evaluator().target());
-  return r;
+  if (m_spans.empty()) return;
+  m_counts.resize(m_spans.size());
+  m_evaluator.polygonErrors(m_spans, m_counts);
+  for (std::size_t k = 0; k < m_spans.size(); ++k) out[m_batchIndex[k]] = static_cast<double>(m_counts[k]);
+}
+
+Mask GpuSilhouetteObjective::render(const std::vector<glm::dvec2>& outline) {
+  std::vector<glm::vec2> soup;
+  triangles(outline, soup);
+  std::vector<std::uint32_t> idx(soup.size());
+  for (std::size_t k = 0; k < idx.size(); ++k) idx[k] = static_cast<std::uint32_t>(k);
+  return m_evaluator.render(soup, idx);
 }
 
 }  // namespace fish::gl

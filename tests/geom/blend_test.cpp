@@ -276,28 +276,30 @@ TEST(BodyOutlineTest, BasisMatchesFullBlendAndMesh) {
   EXPECT_NEAR(area, polygonArea(o), 1e-12);
 }
 
-// The proxy outline placed in a box vs the real loft of the same blend placed by frameForBox (the CPU oracle of what
-// `fit -o OUT.glb` then `render --silhouette --body-only` shows).
-TEST(BodyOutlineTest, FrameForBoxPutsTheLoftOnTheProxy) {
+// The proxy outline placed by a BodyPlacement vs the real loft of the same blend saved through placeBlend (the CPU
+// oracle of what `fit -o OUT.glb` then `render --silhouette --body-only` shows): tilted, mirrored, height-scaled.
+TEST(BodyOutlineTest, PlaceBlendPutsTheLoftOnTheProxy) {
   const CanonicalModel& a = fishA();
   const CanonicalModel& b = fishB();
   const std::vector<const CanonicalModel*> models = {&a, &b};
   const BodyBlendBasis basis = makeBodyBlendBasis(models);
-  for (const double tilt : {0.0, 4.0, -7.5})
+  for (const double tilt : {0.0, 4.0, -7.5, 31.0})
   for (const bool headRight : {true, false}) {
     const std::vector<double> w = {0.35, 0.65};
     std::vector<glm::dvec2> o, placed;
     blendBodyOutline(basis, w, true, o);
-    const RasterBox box{30, 40, 310, 170};  // stretched: the box is taller than the body's aspect
-    placeInBox(o, box, headRight, tilt, placed);
-    ASSERT_FALSE(placed.empty());
+    BodyPlacement p;
+    p.headRight = headRight;
+    p.tiltDegrees = tilt;
+    p.length = 250.0;
+    p.heightScale = 1.3;  // taller than the body's own aspect
+    p.tail = headRight ? glm::dvec2(50.0, 110.0) : glm::dvec2(295.0, 110.0);
+    p.apply(o, placed);
     const Mask proxy = rasterizePolygon(placed, 341, 213);
-    const BoxFrame bf = frameForBox(o, box, 341, 213, headRight, tilt);
-    EXPECT_EQ(bf.frame.tiltDegrees, tilt);
-    FromCanonicalOptions opt;
-    opt.frame = bf.frame;
-    opt.heightScale = bf.heightScale;
-    const FishModel m = fromCanonical(blend(models, w), opt);
+    const FromCanonicalOptions opt = placementOptions(p, 341, 213);
+    EXPECT_EQ(opt.frame.tiltDegrees, tilt);
+    EXPECT_EQ(opt.heightScale, 1.3);
+    const FishModel m = placeBlend(models, w, p, 341, 213);
     const MeshData mesh = bodyMesh(m);
     EXPECT_TRUE(isOutwardOriented(mesh));
     std::vector<glm::dvec2> tris;
@@ -310,27 +312,111 @@ TEST(BodyOutlineTest, FrameForBoxPutsTheLoftOnTheProxy) {
     // Budget: the loft's tips come from the outline spline's extremes, the proxy's from its 64 resampled points,
     // and the float mesh: a few boundary pixels in all.
     EXPECT_GE(iou(proxy, loft), 0.99);
-    EXPECT_LT(diff, 60u);  // 13 measured
+    EXPECT_LT(diff, 60u);
   }
-  EXPECT_EQ(codeOf([&] { frameForBox({}, RasterBox{0, 0, 1, 1}, 10, 10, true); }), ExitCode::DataErr);
+  BodyPlacement bad;
+  bad.length = 0.0;
+  EXPECT_EQ(codeOf([&] { placementOptions(bad, 10, 10); }), ExitCode::DataErr);
+  EXPECT_EQ(codeOf([&] { placementOptions(BodyPlacement{}, 0, 10); }), ExitCode::DataErr);
+  EXPECT_EQ(codeOf([&] { placeBlend(models, std::vector<double>{-0.5, 1.5}, BodyPlacement{}, 10, 10); }),
+            ExitCode::DataErr);
 }
 
-// The tilted placement: at tilt 0 exactly placeInBox's map; tilted, a similarity of the height-scaled polygon
-// (rotation by the tilt, one scale) whose bounding box is the box, the snout lower for a positive tilt either way.
-TEST(BodyOutlineTest, TiltedPlacementFillsTheBox) {
+// BodyPlacement's map: the snout direction is the tilt (mirrored facing left), canonical distances scale by the
+// length after the height scale, and the tail lands on `tail`.
+TEST(BodyOutlineTest, PlacementIsASimilarityOfTheHeightScaledModel) {
+  for (const bool headRight : {true, false})
+    for (const double tilt : {0.0, 3.0, -12.0, 40.0}) {
+      BodyPlacement p;
+      p.headRight = headRight;
+      p.tiltDegrees = tilt;
+      p.length = 120.0;
+      p.heightScale = 0.8;
+      p.tail = {17.0, -3.0};
+      EXPECT_EQ(p.apply({0.0, 0.0}), p.tail);
+      const glm::dvec2 d = p.apply({1.0, 0.0}) - p.apply({0.0, 0.0});
+      EXPECT_NEAR(std::atan2(d.y, headRight ? d.x : -d.x) * 180.0 / 3.14159265358979, tilt, 1e-9);
+      EXPECT_NEAR(glm::length(d), p.length, 1e-9);
+      // Canonical y (up) goes up in the raster frame (y down), scaled by the height scale.
+      const glm::dvec2 u = p.apply({0.0, 1.0}) - p.apply({0.0, 0.0});
+      EXPECT_NEAR(glm::length(u), p.length * p.heightScale, 1e-9);
+      EXPECT_NEAR(glm::dot(u, d), 0.0, 1e-9);
+      if (std::abs(tilt) < 45.0) {
+        EXPECT_LT(u.y, 0.0);
+      }
+      const glm::dvec2 a(0.3, 0.1), b(0.9, -0.05);
+      EXPECT_NEAR(glm::distance(p.apply(a), p.apply(b)),
+                  p.length * glm::distance(glm::dvec2(a.x, a.y * 0.8), glm::dvec2(b.x, b.y * 0.8)), 1e-9);
+    }
+}
+
+// Moments: analytic values of a rectangle and an ellipse, mask against polygon, and the moment placement putting a
+// model's centroid, area and axis onto the target's.
+TEST(BodyOutlineTest, MomentsAndMomentPlacement) {
+  const std::vector<glm::dvec2> rect = {{2, 1}, {12, 1}, {12, 5}, {2, 5}};
+  const ShapeMoments r = polygonMoments(rect);
+  EXPECT_DOUBLE_EQ(r.area, 40.0);
+  EXPECT_NEAR(r.centroid.x, 7.0, 1e-12);
+  EXPECT_NEAR(r.centroid.y, 3.0, 1e-12);
+  EXPECT_NEAR(r.xx, 100.0 / 12.0, 1e-12);
+  EXPECT_NEAR(r.yy, 16.0 / 12.0, 1e-12);
+  EXPECT_NEAR(r.xy, 0.0, 1e-12);
+  EXPECT_EQ(r.axisDegrees(), 0.0);
+  std::vector<glm::dvec2> rev(rect.rbegin(), rect.rend());  // orientation does not matter
+  EXPECT_NEAR(polygonMoments(rev).area, 40.0, 1e-12);
+  // The same rectangle as a mask: pixel squares give the same moments exactly.
+  const Mask m = rasterizePolygon(rect, 16, 8);
+  const ShapeMoments mm = maskMoments(m);
+  EXPECT_DOUBLE_EQ(mm.area, 40.0);
+  EXPECT_NEAR(mm.centroid.x, 7.0, 1e-12);
+  EXPECT_NEAR(mm.xx, 100.0 / 12.0, 1e-9);
+  EXPECT_NEAR(mm.yy, 16.0 / 12.0, 1e-9);
+  // A rotated ellipse (semi-axes 60, 20, rotated by -20 degrees in the y-down frame): axis -20, elongation 9.
+  std::vector<glm::dvec2> ell;
+  const double t = -20.0 * 3.14159265358979 / 180.0;
+  for (int i = 0; i < 720; ++i) {
+    const double a = i * 2.0 * 3.14159265358979 / 720;
+    const glm::dvec2 q(60.0 * std::cos(a), 20.0 * std::sin(a));
+    ell.push_back(glm::dvec2(100, 80) + glm::dvec2(q.x * std::cos(t) - q.y * std::sin(t), q.x * std::sin(t) + q.y * std::cos(t)));
+  }
+  const ShapeMoments e = polygonMoments(ell);
+  EXPECT_NEAR(e.axisDegrees(), -20.0, 1e-6);
+  EXPECT_NEAR(e.elongation(), 9.0, 1e-3);
+  EXPECT_NEAR(e.area, 3.14159265358979 * 1200.0, 1.0);
+  const ShapeMoments s = e.scaled({2.0, 0.5});
+  EXPECT_NEAR(s.area, e.area, 1e-9);
+  EXPECT_NEAR(s.centroid.x, 200.0, 1e-9);
+  EXPECT_NEAR(s.xx, 4.0 * e.xx, 1e-9);
+  EXPECT_NEAR(s.xy, e.xy, 1e-9);
+
+  // Moment placement of a model outline onto that ellipse: centroid, area and the given tilt and height scale.
+  std::vector<glm::dvec2> o, placed;
+  blendBodyOutline(makeBodyBlendBasis({&fishA()}), std::vector<double>{1.0}, true, o);
+  for (const bool headRight : {true, false}) {
+    const BodyPlacement p = momentPlacement(polygonMoments(o), e, headRight, 7.0, 1.2, 1.1, {3.0, -2.0});
+    ASSERT_TRUE(p.valid());
+    EXPECT_EQ(p.tiltDegrees, 7.0);
+    EXPECT_EQ(p.heightScale, 1.2);
+    p.apply(o, placed);
+    const ShapeMoments q = polygonMoments(placed);
+    EXPECT_NEAR(q.area, e.area * 1.1 * 1.1, 1e-6 * e.area);
+    EXPECT_NEAR(q.centroid.x, e.centroid.x + 3.0, 1e-9);
+    EXPECT_NEAR(q.centroid.y, e.centroid.y - 2.0, 1e-9);
+  }
+  EXPECT_FALSE(momentPlacement(ShapeMoments{}, e, true, 0.0).valid());
+  EXPECT_FALSE(momentPlacement(polygonMoments(o), e, true, 0.0, 0.0).valid());
+  EXPECT_EQ(maskMoments(Mask(4, 4)).area, 0.0);
+}
+
+// The box placement (how tests draw targets of a known placement): at any tilt a similarity of the height-scaled
+// polygon whose bounding box is the box.
+TEST(BodyOutlineTest, BoxPlacementFillsTheBox) {
   const std::vector<const CanonicalModel*> models = {&fishA(), &fishB()};
-  std::vector<glm::dvec2> o, flat, tilted;
+  std::vector<glm::dvec2> o, tilted;
   blendBodyOutline(makeBodyBlendBasis(models), std::vector<double>{0.5, 0.5}, true, o);
   const RasterBox box{30, 40, 310, 170};
   for (const bool headRight : {true, false}) {
-    placeInBox(o, box, headRight, flat);
-    const BoxPlacement p0 = placementForBox(o, box, headRight, 0.0);
-    ASSERT_TRUE(p0.valid);
-    for (std::size_t i = 0; i < o.size(); ++i) {
-      EXPECT_NEAR(p0.apply(o[i]).x, flat[i].x, 1e-9);
-      EXPECT_NEAR(p0.apply(o[i]).y, flat[i].y, 1e-9);
-    }
-    for (const double tilt : {3.0, -12.0, 18.0}) {
+    for (const double tilt : {0.0, 3.0, -12.0, 18.0}) {
       placeInBox(o, box, headRight, tilt, tilted);
       ASSERT_EQ(tilted.size(), o.size());
       glm::dvec2 lo = tilted[0], hi = tilted[0];
@@ -339,21 +425,17 @@ TEST(BodyOutlineTest, TiltedPlacementFillsTheBox) {
       EXPECT_NEAR(lo.y, box.y0, 1e-7);
       EXPECT_NEAR(hi.x, box.x1, 1e-7);
       EXPECT_NEAR(hi.y, box.y1, 1e-7);
-      // Tail (canonical x = 0) to snout (x = 1) along the axis: its direction is the tilt, mirrored when facing left.
-      const BoxPlacement p = placementForBox(o, box, headRight, tilt);
-      const glm::dvec2 d = p.apply({1.0, 0.0}) - p.apply({0.0, 0.0});
-      EXPECT_NEAR(std::atan2(d.y, headRight ? d.x : -d.x) * 180.0 / 3.14159265358979, tilt, 1e-9);
-      EXPECT_NEAR(glm::length(d), p.length, 1e-9);
-      // A similarity of the height-scaled polygon: distances scale by L exactly.
-      const glm::dvec2 a(o[3].x, o[3].y * p.heightScale), b(o[40].x, o[40].y * p.heightScale);
-      EXPECT_NEAR(glm::distance(p.apply(o[3]), p.apply(o[40])), p.length * glm::distance(a, b), 1e-9);
+      const std::optional<BodyPlacement> p = placementForBox(o, box, headRight, tilt);
+      ASSERT_TRUE(p);
+      EXPECT_EQ(p->tiltDegrees, tilt);
+      EXPECT_EQ(p->headRight, headRight);
     }
   }
-  EXPECT_FALSE(placementForBox(o, box, true, 50.0).valid);  // beyond the supported range
+  EXPECT_FALSE(placementForBox(o, box, true, 50.0));  // beyond the supported range
   // A box flatter than the tilt allows (tan 25 deg > 130 / 280: even a line at 25 degrees is too tall): no fit.
-  EXPECT_FALSE(placementForBox(o, box, true, 25.0).valid);
-  EXPECT_FALSE(placementForBox(o, RasterBox{5, 5, 5, 9}, true, 3.0).valid);
-  EXPECT_EQ(codeOf([&] { frameForBox(o, box, 341, 213, true, std::nan("")); }), ExitCode::DataErr);
+  EXPECT_FALSE(placementForBox(o, box, true, 25.0));
+  EXPECT_FALSE(placementForBox(o, RasterBox{5, 5, 5, 9}, true, 3.0));
+  EXPECT_FALSE(placementForBox(o, box, true, std::nan("")));
 }
 
 TEST(RasterTest, PixelCentreSampling) {

@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <algorithm>
 #include <cstdio>
 
 #include "blend_test_util.h"
@@ -31,23 +32,71 @@ TEST(PaperMethodTest, SmallStepDecreasesASmoothObjective) {
   const OptimizeResult r = paperGradientDescent(quadratic, {1.0 / 3, 1.0 / 3, 1.0 / 3}, 0.001, 0.0002, 50);
   ASSERT_EQ(r.errors.size(), 51u);
   EXPECT_EQ(r.iterations, 50);
-  EXPECT_EQ(r.evaluations, 1 + 50 * 7);
-  for (std::size_t i = 1; i < r.errors.size(); ++i) EXPECT_LT(r.errors[i], r.errors[i - 1]) << i;
-  EXPECT_LT(r.errors.back(), 0.1 * r.errors.front());
-  // Exactly the paper's update: one step by hand.
-  const OptimizeResult one = paperGradientDescent(quadratic, {0.0, 0.0, 0.0}, 0.001, 0.0002, 1);
-  // dE/dw_i = 2000 (i + 1) (w_i - c_i); central differences are exact for a quadratic.
-  EXPECT_NEAR(one.weights[0], 0.0002 * 2000 * 1 * 0.2, 1e-9);
-  EXPECT_NEAR(one.weights[1], 0.0002 * 2000 * 2 * 0.5, 1e-9);
-  // Zero iterations: the start.
+  EXPECT_EQ(r.evaluations, 1 + 50 * 7);  // 2 N + 1 per iteration, then E of the last iterate
+  for (std::size_t i = 1; i < r.errors.size(); ++i) EXPECT_LE(r.errors[i], r.errors[i - 1]) << i;
+  EXPECT_LT(r.errors.back(), 1e-6 * r.errors.front());  // c is on the simplex: the optimum is reached
+  EXPECT_EQ(r.error, r.errors[r.bestIteration]);
+  // The paper's update along the simplex, one step by hand: dE/dw_i = 2000 (i + 1) (w_i - c_i) (central differences
+  // are exact for a quadratic), minus its mean (the derivative along d_i = e_i - 1/3), times the step.
+  const OptimizeResult one = paperGradientDescent(quadratic, {1.0 / 3, 1.0 / 3, 1.0 / 3}, 0.001, 0.0002, 1);
+  const double g[3] = {2000 * 1 * (1.0 / 3 - 0.2), 2000 * 2 * (1.0 / 3 - 0.5), 2000 * 3 * (1.0 / 3 - 0.3)};
+  const double mean = (g[0] + g[1] + g[2]) / 3.0;
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(one.weights[i], 1.0 / 3 - 0.0002 * (g[i] - mean), 1e-9) << i;
+  EXPECT_NEAR(one.weights[0] + one.weights[1] + one.weights[2], 1.0, 1e-12);
+  // Zero iterations: the start, projected onto the simplex.
   const OptimizeResult zero = paperGradientDescent(quadratic, {0.5, 0.5, 0.0}, 0.001, 0.0002, 0);
   EXPECT_EQ(zero.weights, (std::vector<double>{0.5, 0.5, 0.0}));
   EXPECT_EQ(zero.evaluations, 1);
+  EXPECT_EQ(paperGradientDescent(quadratic, {2.0, 2.0, 0.0}, 0.001, 0.0002, 0).weights,
+            (std::vector<double>{0.5, 0.5, 0.0}));
   // Cancel after 3 iterations.
-  const OptimizeResult c = paperGradientDescent(quadratic, {0.0, 0.0, 0.0}, 0.001, 0.0002, 10,
+  const OptimizeResult c = paperGradientDescent(quadratic, {1.0 / 3, 1.0 / 3, 1.0 / 3}, 0.001, 0.0002, 10,
                                                 [](int it, double, std::span<const double>) { return it < 3; });
   EXPECT_TRUE(c.cancelled);
   EXPECT_EQ(c.iterations, 3);
+}
+
+// Steps that would leave w >= 0 are projected back (the weights always blend as an interpolation and sum to 1), a
+// step too large to converge oscillates and the result is the best iterate, not the last one; the batch objective
+// sees 2 N + 1 points per iteration.
+TEST(PaperMethodTest, StaysOnTheSimplexAndKeepsTheBestIterate) {
+  // Optimum outside the simplex (c_2 < 0): the constrained optimum has w_2 = 0.
+  const Objective outside = [](std::span<const double> w) {
+    const double c[3] = {0.7, 0.5, -0.2};
+    double e = 0.0;
+    for (std::size_t i = 0; i < 3; ++i) e += (w[i] - c[i]) * (w[i] - c[i]);
+    return 1000.0 * e;
+  };
+  std::size_t batchSize = 0;
+  int batches = 0;
+  const BatchObjective counted = [&](std::span<const std::vector<double>> pts, std::span<double> out) {
+    if (pts.size() > 1) batchSize = pts.size(), ++batches;
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+      double sum = 0.0;
+      for (const double x : pts[i]) sum += x;
+      EXPECT_NEAR(sum, 1.0, 1e-12) << "every probe keeps sum w = 1";
+      out[i] = outside(pts[i]);
+    }
+  };
+  const OptimizeResult r = paperGradientDescent(counted, {1.0 / 3, 1.0 / 3, 1.0 / 3}, 0.001, 0.0002, 100,
+                                                [](int, double, std::span<const double> w) {
+                                                  for (const double x : w) EXPECT_GE(x, 0.0);
+                                                  return true;
+                                                });
+  EXPECT_EQ(batchSize, 7u);
+  EXPECT_EQ(batches, 100);
+  EXPECT_NEAR(r.weights[0], 0.6, 1e-6);  // projection of c onto the simplex
+  EXPECT_NEAR(r.weights[1], 0.4, 1e-6);
+  EXPECT_EQ(r.weights[2], 0.0);
+  // A step 20 times too large: E goes up and down; the result is the lowest iterate.
+  const OptimizeResult big = paperGradientDescent(quadratic, {0.6, 0.2, 0.2}, 0.001, 0.004, 30);
+  const auto lowest = std::min_element(big.errors.begin(), big.errors.end());
+  EXPECT_EQ(big.error, *lowest);
+  EXPECT_EQ(big.bestIteration, lowest - big.errors.begin());
+  EXPECT_EQ(quadratic(big.weights), big.error);
+  bool wentUp = false;
+  for (std::size_t i = 1; i < big.errors.size(); ++i) wentUp = wentUp || big.errors[i] > big.errors[i - 1];
+  EXPECT_TRUE(wentUp) << "the oscillation this case is about";
 }
 
 TEST(OptimizerTest, BadParameters) {

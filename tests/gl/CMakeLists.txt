@@ -40,4 +40,13 @@ fish_add_gtest(gl_silhouette_evaluator_test SOURCES silhouette_evaluator_test.cp
 # Weight fitting in the paper's setting (11 models, 341x213, 315 iterations) and the per-path E cost (prints only).
 add_executable(fit_bench fit_bench.cpp)
 target_link_libraries(fit_bench PRIVATE fish_gl fish_seg benchmark::benchmark fish_warnings)
+target_include_directories(fit_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(fit_bench PRIVATE FISH_DATA_DIR="${FISH_DATA_DIR}")
+
+# The blend fit on fish it has never seen: leave-one-out on the shared fish (both methods, photo size and 341x213),
+# a 100-model database and the paper's setting (prints figures only; the thresholds are asserted by
+# tests/app/fit_loo_test.cpp).
+add_executable(fit_loo_bench fit_loo_bench.cpp)
+target_link_libraries(fit_loo_bench PRIVATE fish_gl fish_seg fish_io fish_warnings)
+target_include_directories(fit_loo_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(fit_loo_bench PRIVATE FISH_DATA_DIR="${FISH_DATA_DIR}")

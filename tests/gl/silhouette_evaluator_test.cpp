@@ -1,5 +1,6 @@
 // gl::SilhouetteEvaluator against a CPU rasterizer of the same triangles (pixel-centre rule), the three XOR counting
-// paths against each other, the bounding-box placement, bad input and GL state restoration.
+// paths and the batch (polygonErrors) against each other, gl::GpuSilhouetteObjective against geom's CPU objective,
+// the fit on the GPU recovering a known blend and placement, bad input and GL state restoration.
 #include "gl/silhouette_evaluator.h"
 
 #include <gtest/gtest.h>
@@ -12,6 +13,8 @@
 
 #include "geom/blend.h"
 #include "geom/error.h"
+#include "geom/fit.h"
+#include "support/test_support.h"
 #include "gl_test_context.h"
 #include "synthetic_fish.h"
 
@@ -38,14 +41,12 @@ double segmentDistance(glm::dvec2 p, glm::dvec2 a, glm::dvec2 b) {
   return std::sqrt(glm::dot(d, d));
 }
 
-// Pixel (c, r) is inside when its centre (c + 0.5, r + 0.5), in the placed pixel frame, is inside any triangle
+// Pixel (c, r) is inside when its centre (c + 0.5, r + 0.5) is inside any triangle
 // (either winding; edge functions in double precision).
-Oracle rasterize(const std::vector<glm::vec2>& pos, const std::vector<std::uint32_t>& idx, const Placement& pl, int w,
-                 int h) {
+Oracle rasterize(const std::vector<glm::vec2>& pos, const std::vector<std::uint32_t>& idx, int w, int h) {
   Oracle o{Mask(w, h), Mask(w, h)};
   for (std::size_t t = 0; t + 2 < idx.size(); t += 3) {
-    const glm::dvec2 a = pl.apply(glm::dvec2(pos[idx[t]])), b = pl.apply(glm::dvec2(pos[idx[t + 1]])),
-                     c = pl.apply(glm::dvec2(pos[idx[t + 2]]));
+    const glm::dvec2 a(pos[idx[t]]), b(pos[idx[t + 1]]), c(pos[idx[t + 2]]);
     auto edge = [](glm::dvec2 p, glm::dvec2 q, glm::dvec2 x) {
       return (q.x - p.x) * (x.y - p.y) - (q.y - p.y) * (x.x - p.x);
     };
@@ -98,31 +99,40 @@ Polygon starPolygon(std::mt19937& rng, glm::vec2 centre, int n, float rMin, floa
 
 class SilhouetteEvaluatorTest : public GlTest {};
 
+// An affine map of a polygon's positions (scale, then offset), as the tests place their shapes.
+Polygon mapped(const Polygon& p, glm::dvec2 scale, glm::dvec2 offset) {
+  Polygon q = p;
+  for (glm::vec2& v : q.positions) v = glm::vec2(glm::dvec2(v) * scale + offset);
+  return q;
+}
+
 TEST_F(SilhouetteEvaluatorTest, MatchesCpuRasterizerAndPathsAgree) {
   std::mt19937 rng(12345);
   const std::vector<glm::ivec2> sizes = {{341, 213}, {64, 48}, {1, 1}, {200, 37}, {17, 301}};
   int cases = 0;
   for (const glm::ivec2 size : sizes) {
     for (int rep = 0; rep < 6; ++rep) {
-      // Target: another star polygon rasterized by the oracle (identity placement, pixel frame), never empty.
+      // Target: another star polygon rasterized by the oracle (pixel frame), never empty.
       const glm::vec2 c(size.x * 0.5f, size.y * 0.5f);
       const float r = 0.45f * float(std::min(size.x, size.y)) + 0.5f;
       const Polygon t = starPolygon(rng, c, 12, 0.4f * r, r);
-      Mask target = rasterize(t.positions, t.indices, Placement{}, size.x, size.y).mask;
+      Mask target = rasterize(t.positions, t.indices, size.x, size.y).mask;
       target.set(size.x / 2, size.y / 2, true);
 
       const Polygon p = starPolygon(rng, {0.0f, 0.0f}, 5 + rep * 7, 0.3f, 1.0f);
-      SilhouetteEvaluator eval(target, rep % 2 == 0, CountPath::Readback);
-      eval.setMirrorX(rep % 3 == 0);
-      // Default placement (bounding box -> target box), then explicit ones reaching outside the frame.
-      std::vector<Placement> placements = {eval.placementFor(p.positions, p.indices)};
-      std::uniform_real_distribution<double> s(0.2 * size.x, 1.5 * size.x), o(-0.3 * size.x, 1.3 * size.x);
+      SilhouetteEvaluator eval(target, CountPath::Readback);
+      // Placements near the target and reaching outside the frame (mirrored and flipped too).
+      std::vector<std::pair<glm::dvec2, glm::dvec2>> placements = {
+          {{0.4 * size.x, (rep % 2 ? -0.4 : 0.4) * size.y}, {0.5 * size.x, 0.5 * size.y}}};
+      std::uniform_real_distribution<double> sc(0.2 * size.x, 1.5 * size.x), o(-0.3 * size.x, 1.3 * size.x);
       for (int k = 0; k < 3; ++k)
-        placements.push_back({{s(rng), -s(rng) * size.y / size.x}, {o(rng), o(rng) * size.y / size.x}});
+        placements.push_back({{(rep % 3 == 0 ? -1.0 : 1.0) * sc(rng), -sc(rng) * size.y / size.x},
+                              {o(rng), o(rng) * size.y / size.x}});
       for (std::size_t k = 0; k < placements.size(); ++k) {
         SCOPED_TRACE(testing::Message() << size.x << "x" << size.y << " rep " << rep << " placement " << k);
-        const Oracle oracle = rasterize(p.positions, p.indices, placements[k], size.x, size.y);
-        const Mask gpu = k == 0 ? eval.render(p.positions, p.indices) : eval.render(p.positions, p.indices, placements[k]);
+        const Polygon q = mapped(p, placements[k].first, placements[k].second);
+        const Oracle oracle = rasterize(q.positions, q.indices, size.x, size.y);
+        const Mask gpu = eval.render(q.positions, q.indices);
         std::size_t outsideBudget = 0, differing = 0, budget = 0;
         for (std::size_t i = 0; i < gpu.data.size(); ++i) {
           budget += oracle.ambiguous.data[i] != 0;
@@ -135,8 +145,7 @@ TEST_F(SilhouetteEvaluatorTest, MatchesCpuRasterizerAndPathsAgree) {
         std::uint64_t counts[3];
         for (CountPath path : {CountPath::Readback, CountPath::OcclusionQuery, CountPath::Compute}) {
           eval.setCountPath(path);
-          counts[int(path)] = k == 0 ? eval.error(p.positions, p.indices)
-                                     : eval.error(p.positions, p.indices, placements[k]);
+          counts[int(path)] = eval.error(q.positions, q.indices);
         }
         // Exactly the XOR of the rendered mask, on every path.
         EXPECT_EQ(counts[0], xorPixels(gpu, target));
@@ -153,6 +162,48 @@ TEST_F(SilhouetteEvaluatorTest, MatchesCpuRasterizerAndPathsAgree) {
   EXPECT_EQ(cases, 5 * 6 * 4);
 }
 
+// The batch: a star polygon (simple, star-shaped from its centre, so its even-odd interior is the union of its fan)
+// and perturbed copies of it (the probes of an iteration), and far-away ones (large quads), counted together equal
+// each one drawn alone as its fan, and the group boundary (more than 32) changes nothing.
+TEST_F(SilhouetteEvaluatorTest, BatchEqualsOneAtATime) {
+  std::mt19937 rng(99);
+  std::normal_distribution<float> jitter(0.0f, 0.3f);
+  for (const glm::ivec2 size : {glm::ivec2(341, 213), glm::ivec2(90, 250)}) {
+    const Polygon t = starPolygon(rng, glm::vec2(size) * 0.5f, 16, 0.2f * size.x, 0.4f * size.y);
+    const Mask target = rasterize(t.positions, t.indices, size.x, size.y).mask;
+    SilhouetteEvaluator eval(target);
+    const Polygon base = starPolygon(rng, glm::vec2(size) * 0.5f, 40, 0.15f * size.x, 0.45f * size.y);
+    std::vector<Polygon> polys = {base};
+    for (int k = 0; k < 40; ++k) {
+      Polygon q = base;
+      if (k < 30) {  // nearby probes: every vertex moved a little
+        const float amount = 0.1f * float(k % 10);
+        for (std::size_t i = 1; i < q.positions.size(); ++i)
+          q.positions[i] += amount * glm::vec2(jitter(rng), jitter(rng));
+      } else {  // far ones: scaled about the centre by up to 30 % and shifted by up to 40 px (still simple)
+        const glm::vec2 centre = q.positions[0], shift(4.0f * float(k - 30), -3.0f * float(k - 33));
+        for (glm::vec2& v : q.positions) v = centre + shift + (1.0f + 0.03f * float(k - 30)) * (v - centre);
+      }
+      polys.push_back(q);
+    }
+    std::vector<std::span<const glm::vec2>> rings;
+    for (const Polygon& q : polys) rings.push_back(std::span<const glm::vec2>(q.positions).subspan(1));  // no centre
+    std::vector<std::uint64_t> batch(rings.size());
+    const std::uint64_t before = eval.evaluations();
+    eval.polygonErrors(rings, batch);
+    EXPECT_EQ(eval.evaluations() - before, rings.size());
+    for (std::size_t k = 0; k < polys.size(); ++k) {
+      SCOPED_TRACE(k);
+      // A spike through the frame edge is still a simple polygon, star-shaped from the centre.
+      EXPECT_EQ(batch[k], eval.error(polys[k].positions, polys[k].indices));
+    }
+    // One polygon alone through the batch path.
+    std::uint64_t one = 0;
+    eval.polygonErrors(std::span<const std::span<const glm::vec2>>(&rings[7], 1), std::span<std::uint64_t>(&one, 1));
+    EXPECT_EQ(one, batch[7]);
+  }
+}
+
 // Three synthetic fish of different shapes in the canonical layout (built once).
 const std::vector<CanonicalModel>& threeSyntheticModels() {
   static const std::vector<CanonicalModel> models = {
@@ -162,33 +213,46 @@ const std::vector<CanonicalModel>& threeSyntheticModels() {
   return models;
 }
 
-// Blended body outlines (the fit's hot path, BodyBlendObjective) against geom's CPU rasterizer of the same outline placed by fish::placeInBox: every differing pixel has its centre within
-// kAmbiguousPx of an outline edge, and the GPU E is within that many pixels of fish::cpuSilhouetteXor.
+// Placed blended body outlines (the fit's hot path) through GpuSilhouetteObjective against geom's
+// CpuSilhouetteObjective of the same outlines: every differing pixel of the renders has its centre within
+// kAmbiguousPx of an outline edge, E alone, E in a batch and the CPU E agree within those pixels, and the batch
+// equals one at a time.
 TEST_F(SilhouetteEvaluatorTest, BlendedOutlineMatchesGeomRasterizer) {
   const std::vector<CanonicalModel>& models = threeSyntheticModels();
   const std::vector<const CanonicalModel*> ptrs = {&models[0], &models[1], &models[2]};
   const BodyBlendBasis basis = makeBodyBlendBasis(ptrs);
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(0.0, 1.0);
+  const Mask target = fish::test::fishMask({0.3, 0.5, 0.15, 0.05}, 341, 213);
+  GpuSilhouetteObjective gpu(target);
+  CpuSilhouetteObjective cpu(target);
+  std::vector<std::vector<glm::dvec2>> outlines;
   for (int rep = 0; rep < 16; ++rep) {
-    SCOPED_TRACE(rep);
-    const Mask target = fish::test::fishMask({0.3 + 0.01 * rep, 0.5, 0.15, 0.05}, 341, 213);
-    BodyBlendObjective objective(ptrs, target, CountPath::Readback);
-    const bool headRight = rep % 2 == 0;
-    objective.setHeadRight(headRight);
-    const double tilt = rep < 8 ? 0.0 : 2.5 * (rep - 11.5);  // the second half with the fit's joint tilt
-    objective.setTiltDegrees(tilt);
     const std::vector<double> w = {u(rng), u(rng), u(rng) + 0.1};
-    std::vector<glm::dvec2> outline, raster;
+    std::vector<glm::dvec2> outline, placed;
     blendBodyOutline(basis, w, true, outline);
-    placeInBox(outline, maskBox(target), headRight, tilt, raster);
-    ASSERT_FALSE(raster.empty());
-    const Mask cpu = rasterizePolygon(raster, target.width, target.height);
-    const Mask gpu = objective.render(w);
+    BodyPlacement p;
+    p.headRight = rep % 2 == 0;
+    p.tiltDegrees = rep < 8 ? 0.0 : 2.5 * (rep - 11.5);
+    p.length = 200.0 + 5.0 * rep;
+    p.heightScale = 0.9 + 0.02 * rep;
+    p.tail = p.headRight ? glm::dvec2(60.0 + rep, 110.0) : glm::dvec2(280.0 - rep, 105.0);
+    p.apply(outline, placed);
+    outlines.push_back(placed);
+  }
+  std::vector<double> batched(outlines.size()), alone(outlines.size()), oracle(outlines.size());
+  gpu.errors(outlines, batched);
+  cpu.errors(outlines, oracle);
+  gpu.setBatched(false);
+  gpu.errors(outlines, alone);
+  for (std::size_t k = 0; k < outlines.size(); ++k) {
+    SCOPED_TRACE(k);
+    const std::vector<glm::dvec2>& raster = outlines[k];
+    const Mask c = cpu.render(raster), g = gpu.render(raster);
     std::size_t outside = 0, differing = 0;
-    for (int y = 0; y < gpu.height; ++y)
-      for (int x = 0; x < gpu.width; ++x) {
-        if (gpu.at(x, y) == cpu.at(x, y)) continue;
+    for (int y = 0; y < g.height; ++y)
+      for (int x = 0; x < g.width; ++x) {
+        if (g.at(x, y) == c.at(x, y)) continue;
         ++differing;
         double d = 1e9;
         for (std::size_t i = 0; i < raster.size(); ++i)
@@ -196,19 +260,32 @@ TEST_F(SilhouetteEvaluatorTest, BlendedOutlineMatchesGeomRasterizer) {
         outside += d >= kAmbiguousPx;
       }
     EXPECT_EQ(outside, 0u) << differing << " pixels differ";
-    const double cpuE = double(cpuSilhouetteXor(raster, makeXorTarget(target)));
-    for (CountPath path : {CountPath::Readback, CountPath::OcclusionQuery, CountPath::Compute}) {
-      objective.evaluator().setCountPath(path);
-      const double e = objective(w);
-      EXPECT_EQ(e, double(xorPixels(gpu, target))) << countPathName(path);
-      EXPECT_LE(std::abs(e - cpuE), double(differing)) << countPathName(path);
-    }
+    EXPECT_EQ(alone[k], double(xorPixels(g, target)));
+    EXPECT_EQ(oracle[k], double(xorPixels(c, target)));
+    EXPECT_LE(std::abs(alone[k] - oracle[k]), double(differing));
+    EXPECT_LE(std::abs(batched[k] - oracle[k]), double(differing));
   }
+  // The batch through the other counting paths of error() changes nothing.
+  for (CountPath path : {CountPath::OcclusionQuery, CountPath::Compute}) {
+    gpu.evaluator().setCountPath(path);
+    std::vector<double> e(outlines.size());
+    gpu.errors(outlines, e);
+    EXPECT_EQ(e, alone) << countPathName(path);
+  }
+  // An outline without a silhouette counts the whole target.
+  std::vector<std::vector<glm::dvec2>> none = {{}};
+  std::vector<double> e(1);
+  gpu.setBatched(true);
+  gpu.errors(none, e);
+  EXPECT_EQ(e[0], double(target.area()));
 }
 
-// Method (b)'s joint alignment: a target drawn from a known blend at a known tilt (CPU rasterizer) is fitted back,
-// weights and tilt; the same fit with the axis held horizontal ends at a higher E.
-TEST_F(SilhouetteEvaluatorTest, JointTiltRecoversAKnownBlendAndTilt) {
+// The fit on the GPU: a target drawn from a known blend at a known tilt and height scale (CPU rasterizer) is fitted
+// back (facing, tilt, length, silhouette; the weights within 0.1 L1: these three bodies differ mostly in height,
+// which the aspect term can take over, see tests/geom/fit_test.cpp for the strict recovery on the shared fish); the
+// CPU objective's fit agrees; without the tilt it ends higher; the paper's method costs 2 N + 1 evaluations per
+// iteration.
+TEST_F(SilhouetteEvaluatorTest, FitRecoversAKnownBlendAndPlacement) {
   const std::vector<CanonicalModel>& models = threeSyntheticModels();
   const std::vector<const CanonicalModel*> ptrs = {&models[0], &models[1], &models[2]};
   const std::vector<double> truth = {0.2, 0.5, 0.3};
@@ -216,58 +293,82 @@ TEST_F(SilhouetteEvaluatorTest, JointTiltRecoversAKnownBlendAndTilt) {
     SCOPED_TRACE(tilt);
     std::vector<glm::dvec2> outline, raster;
     blendBodyOutline(makeBodyBlendBasis(ptrs), truth, true, outline);
-    placeInBox(outline, RasterBox{40, 50, 300, 160}, true, tilt, raster);
+    BodyPlacement p;
+    p.headRight = tilt > 0;
+    p.tiltDegrees = tilt;
+    p.length = 240.0;
+    p.heightScale = 1.1;
+    p.tail = p.headRight ? glm::dvec2(50.0, 100.0) : glm::dvec2(290.0, 110.0);
+    p.apply(outline, raster);
     const Mask target = rasterizePolygon(raster, 341, 213);
-    BodyFitOptions opt;
-    const BodyFitResult r = fitBodyBlend(ptrs, target, opt);
+    GpuSilhouetteObjective gpu(target);
+    const BlendFitResult r = fitBlendToMask(ptrs, gpu);
     ASSERT_EQ(r.errors.size(), r.evaluationsAt.size());
-    EXPECT_EQ(r.evaluationsAt.back(), r.evaluations);
     for (std::size_t i = 1; i < r.errors.size(); ++i) EXPECT_LE(r.errors[i], r.errors[i - 1]) << i;
     double l1 = 0.0;
     for (std::size_t i = 0; i < truth.size(); ++i) l1 += std::abs(r.weights[i] - truth[i]);
-    std::printf("[ figures  ] tilt %g: fitted %.4f deg, L1 %.4f, IoU %.4f, E %g, %lld evaluations\n", tilt,
-                r.tiltDegrees, l1, r.iou, r.errors.back(), static_cast<long long>(r.evaluations));
-    EXPECT_TRUE(r.headRight);
-    EXPECT_NEAR(r.tiltDegrees, tilt, 0.15);
-    EXPECT_LE(l1, 0.05);
+    std::printf("[ figures  ] tilt %g: fitted %.4f deg, height scale %.4f, L1 %.4f, IoU %.4f, E %g, %lld evaluations\n",
+                tilt, r.placement.tiltDegrees, r.placement.heightScale, l1, r.iou, r.errors.back(),
+                static_cast<long long>(r.evaluations));
+    EXPECT_EQ(r.headRight, p.headRight);
+    EXPECT_NEAR(r.placement.tiltDegrees, tilt, 0.15);
+    EXPECT_NEAR(r.placement.heightScale, 1.1, 0.03);
+    EXPECT_NEAR(r.placement.length, 240.0, 2.0);
+    EXPECT_LE(l1, 0.1);
     EXPECT_GE(r.iou, 0.99);
-    opt.jointTilt = false;
-    const BodyFitResult flat = fitBodyBlend(ptrs, target, opt);
-    EXPECT_EQ(flat.tiltDegrees, 0.0);
-    EXPECT_GT(flat.errors.back(), r.errors.back());
-    // The paper's method costs 2 N + 1 evaluations per iteration after the facing test (2) and E(w0) (1).
-    BodyFitOptions paper;
-    paper.method = std::string(kPaperMethod);
+    // The CPU objective, same options: the same fit within the tie pixels the two break differently.
+    CpuSilhouetteObjective cpu(target);
+    const BlendFitResult c = fitBlendToMask(ptrs, cpu);
+    EXPECT_EQ(c.headRight, r.headRight);
+    EXPECT_NEAR(c.iou, r.iou, 0.005);
+    BlendFitOptions flat;
+    flat.fitTilt = false;
+    const BlendFitResult f = fitBlendToMask(ptrs, gpu, flat);
+    EXPECT_EQ(f.placement.tiltDegrees, 0.0);
+    EXPECT_GT(f.errors.back(), r.errors.back());
+    // The paper's method, the facing known: 2 N + 1 evaluations per iteration in its phase.
+    BlendFitOptions paper;
+    paper.method = FitMethod::Paper;
+    paper.facing = p.headRight ? Facing::Right : Facing::Left;
     paper.iterations = 3;
-    const BodyFitResult p = fitBodyBlend(ptrs, target, paper);
-    EXPECT_EQ(p.evaluationsAt, (std::vector<std::int64_t>{3, 10, 17, 24}));
-    EXPECT_EQ(p.evaluations, 24);
-    EXPECT_EQ(p.tiltDegrees, 0.0);
+    std::int64_t before = -1, after = -1;
+    int calls = 0;
+    paper.callback = [&](int, double, std::span<const double>) {
+      ++calls;
+      return true;
+    };
+    const BlendFitResult a = fitBlendToMask(ptrs, gpu, paper);
+    // errors: the start, the transform phase's levels, then the 3 paper iterations, then a transform phase.
+    ASSERT_GE(a.evaluationsAt.size(), 1u + 6 + 3);
+    before = a.evaluationsAt[6];
+    after = a.evaluationsAt[6 + 3];
+    EXPECT_EQ(after - before, 3 * (2 * 3 + 1) + 1) << "3 iterations of 2 N + 1, then E of the last iterate";
+    EXPECT_EQ(calls, a.iterations);
+    EXPECT_FALSE(a.errorLeft.has_value() && a.errorRight.has_value());
   }
 }
 
-TEST_F(SilhouetteEvaluatorTest, RectangleFillsTheTargetBox) {
+TEST_F(SilhouetteEvaluatorTest, RectangleOnTheTargetBox) {
   Mask target(50, 40);
   for (int y = 7; y < 30; ++y)
     for (int x = 3 + y / 3; x < 45; ++x) target.set(x, y, true);
   const PixelBox box = maskBounds(target);
   EXPECT_EQ(box, (PixelBox{5, 7, 45, 30}));
-  const std::vector<glm::vec2> quad = {{-2.0f, 1.0f}, {3.0f, 1.0f}, {3.0f, 4.0f}, {-2.0f, 4.0f}};
+  // The box's rectangle in target pixels.
+  const std::vector<glm::vec2> quad = {{5.0f, 7.0f}, {45.0f, 7.0f}, {45.0f, 30.0f}, {5.0f, 30.0f}};
   const std::vector<std::uint32_t> idx = {0, 1, 2, 0, 2, 3};
   for (CountPath path : {CountPath::Readback, CountPath::OcclusionQuery, CountPath::Compute}) {
-    SilhouetteEvaluator eval(target, true, path);
+    SilhouetteEvaluator eval(target, path);
     const std::uint64_t boxArea = std::uint64_t(box.width()) * box.height();
     EXPECT_EQ(eval.error(quad, idx), boxArea - target.area()) << countPathName(path);
     EXPECT_EQ(maskBounds(eval.render(quad, idx)), box);
     EXPECT_EQ(eval.error(quad, {}), target.area()) << "no triangles";
     EXPECT_EQ(eval.evaluations(), 2u);
+    std::uint64_t e = 0;
+    eval.polygonErrors(std::span<const std::span<const glm::vec2>>(std::vector<std::span<const glm::vec2>>{quad}),
+                       std::span<std::uint64_t>(&e, 1));
+    EXPECT_EQ(e, boxArea - target.area());
   }
-  // y-up vs y-down and mirroring map the box corners as documented.
-  const Placement up = fitToBox({0, 0}, {1, 2}, box, true), down = fitToBox({0, 0}, {1, 2}, box, false, true);
-  EXPECT_EQ(up.apply({0, 2}), glm::dvec2(5, 7));
-  EXPECT_EQ(up.apply({1, 0}), glm::dvec2(45, 30));
-  EXPECT_EQ(down.apply({0, 0}), glm::dvec2(45, 7));
-  EXPECT_EQ(down.apply({1, 2}), glm::dvec2(5, 30));
 }
 
 TEST_F(SilhouetteEvaluatorTest, BadInput) {
@@ -286,6 +387,16 @@ TEST_F(SilhouetteEvaluatorTest, BadInput) {
   EXPECT_THROW(eval.error(pos, std::vector<std::uint32_t>{0, 1}), Error);
   const std::vector<glm::vec2> nan = {{0, 0}, {1, 0}, {0, std::nanf("")}};
   EXPECT_THROW(eval.error(nan, std::vector<std::uint32_t>{0, 1, 2}), Error);
+  // Batches: polygons of different sizes, too few vertices, a non-finite vertex, a result of another size.
+  const std::vector<glm::vec2> quad = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  std::vector<std::uint64_t> out(2);
+  const std::vector<std::span<const glm::vec2>> mixed = {pos, quad}, two = {pos}, nans = {nan, nan};
+  const std::vector<std::span<const glm::vec2>> small = {std::span<const glm::vec2>(pos).first(2)};
+  EXPECT_EQ(fish::test::codeOf([&] { eval.polygonErrors(mixed, out); }), ExitCode::DataErr);
+  EXPECT_EQ(fish::test::codeOf([&] { eval.polygonErrors(nans, out); }), ExitCode::DataErr);
+  EXPECT_EQ(fish::test::codeOf([&] { eval.polygonErrors(two, out); }), ExitCode::Usage);
+  std::vector<std::uint64_t> one(1);
+  EXPECT_EQ(fish::test::codeOf([&] { eval.polygonErrors(small, one); }), ExitCode::DataErr);
   EXPECT_EQ(eval.evaluations(), 0u);
 }
 
@@ -293,6 +404,7 @@ TEST_F(SilhouetteEvaluatorTest, RestoresState) {
   Mask target(32, 32);
   target.set(10, 10, true);
   SilhouetteEvaluator eval(target);
+  glLogicOp(GL_NAND);
   Framebuffer fb = Framebuffer::create();
   Texture2D tex = Texture2D::create(8, 8, GL_RGBA8);
   fb.attachColor(tex);
@@ -305,7 +417,13 @@ TEST_F(SilhouetteEvaluatorTest, RestoresState) {
   for (CountPath path : {CountPath::Readback, CountPath::OcclusionQuery, CountPath::Compute}) {
     eval.setCountPath(path);
     eval.error(pos, idx);
-    GLint v[4], binding = 0, texture = 0;
+    std::uint64_t e = 0;
+    const std::vector<std::span<const glm::vec2>> polys = {pos};
+    eval.polygonErrors(polys, std::span<std::uint64_t>(&e, 1));
+    GLint v[4], binding = 0, texture = 0, logicOp = 0;
+    glGetIntegerv(GL_LOGIC_OP_MODE, &logicOp);
+    EXPECT_EQ(logicOp, GL_NAND);
+    EXPECT_FALSE(glIsEnabled(GL_COLOR_LOGIC_OP));
     glGetIntegerv(GL_VIEWPORT, v);
     EXPECT_EQ(v[0], 1);
     EXPECT_EQ(v[3], 4);
@@ -319,6 +437,7 @@ TEST_F(SilhouetteEvaluatorTest, RestoresState) {
     EXPECT_EQ(GLuint(texture), tex.id());
   }
   glDisable(GL_DEPTH_TEST);
+  glLogicOp(GL_COPY);
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
   glBindTextureUnit(1, 0);
 }

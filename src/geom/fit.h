@@ -1,0 +1,135 @@
+#pragma once
+// The blend fit (Tamiya & Dobashi, section 5, body segment): the blend weights of database models AND the model's
+// placement, fitted to a body mask. E = the number of pixels where the blended body's side-view silhouette and the
+// mask differ (for binary images the paper's sum (R - I)^2). One use case, fitBlendToMask, called by `fishmodel fit`
+// and by the editor's fit job; what draws and counts the silhouettes is an interface (SilhouetteObjective) with two
+// implementations: the GPU evaluator (gl::GpuSilhouetteObjective) and the CPU rasteriser below (the test oracle).
+//
+// What a fit does, for each facing asked (Facing::Auto: both, each to the end, the lower final E wins):
+//  1. Placement (BodyPlacement, in the photo's raster frame): a similarity of the canonical model (translation,
+//     rotation, one scale) plus an aspect term (the canonical height stretched by hs), initialised from the
+//     target's moments: the placed outline's centroid on the target's, its area the target's, its axis along the
+//     target's principal axis (0 when the target is not elongated, elongation < 1.5, or the fit's tilt is off), hs
+//     = 1. The placement is re-derived from the moments of every blend evaluated (so the weights describe shape,
+//     not position or size: a tail stub in the mask moves the centroid by its area share, where a bounding-box map
+//     would stretch the whole fish), corrected by a pose q = (dx, dy, dtilt, log length factor, log hs) that the
+//     transform phases optimise: a compass search (all 2 x 5 neighbours in one batch, the best strict improvement
+//     taken, steps halved 5 times from 2 px, 1 degree, 0.016, 0.032), with the weights held.
+//  2. Models: the chosen ones (options.chosen, all when empty); with more than topK of them, the topK of lowest E
+//     alone (one-hot weights, moment placement) for this facing (plus every model with a positive start weight).
+//  3. Weights (method):
+//     - Simplex: simplexDescent (the best single model as a start when it beats the start), then rounds of
+//       transform phase + a fine weights phase while a round gains (at most 4).
+//     - Paper: paperGradientDescent (central differences, eps, step t, N iterations; on the simplex, see
+//       optimize.h), then one transform phase.
+//     iterations 0: the weights stay at the start; only the placement is fitted (the aligned baseline).
+//  4. Never worse than the best one-hot start: the single model of lowest E (step 2) gets its own transform phase
+//     and replaces the result when its E is lower (not with iterations 0).
+// The fitted blend is saved with placeBlend(models, result.weights, result.placement, photo size): its side-view
+// body silhouette is the fitted outline at any size (the placement lives in the photo frame; a target resampled to
+// another size is drawn through the per-axis scale fit px / photo px, so nothing is lost mapping back).
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <glm/vec2.hpp>
+
+#include "blend.h"
+#include "image.h"
+#include "optimize.h"
+
+namespace fish {
+
+// ---- The objective ----------------------------------------------------------------------------------------------
+class SilhouetteObjective {
+ public:
+  virtual ~SilhouetteObjective() = default;
+  // The target at the fit resolution, 0 outside and 255 inside, neither empty nor all inside.
+  virtual const Mask& target() const = 0;
+  // E of each outline (out.size() == outlines.size()): pixels where the outline's silhouette and the target
+  // differ. An outline is a placed blendBodyOutline (2 K_c + 2 points, raster frame of the target; its silhouette
+  // is the union of outlineTriangles, which for a simple outline is the polygon). Fewer than 6 points: no
+  // silhouette (E = target area).
+  virtual void errors(std::span<const std::vector<glm::dvec2>> outlines, std::span<double> out) = 0;
+  // The silhouette of one outline at the target's size (255 inside).
+  virtual Mask render(const std::vector<glm::dvec2>& outline) = 0;
+};
+
+// The CPU rasteriser (pixel-centre sampling, fish::cpuSilhouetteXor, per-row prefix sums of the target): the oracle
+// of the GPU evaluator, and a complete objective without a GL context. DataErr for an empty or all-inside target.
+class CpuSilhouetteObjective final : public SilhouetteObjective {
+ public:
+  explicit CpuSilhouetteObjective(const Mask& target);
+  const Mask& target() const override { return m_target; }
+  void errors(std::span<const std::vector<glm::dvec2>> outlines, std::span<double> out) override;
+  Mask render(const std::vector<glm::dvec2>& outline) override;
+
+ private:
+  Mask m_target;
+  XorTarget m_xor;
+};
+
+// ---- The fit ----------------------------------------------------------------------------------------------------
+enum class FitMethod { Simplex, Paper };
+std::string_view fitMethodName(FitMethod method);              // "simplex", "paper"
+std::optional<FitMethod> parseFitMethod(std::string_view name);  // nullopt for another name
+enum class Facing { Auto, Left, Right };
+std::string_view facingName(Facing facing);                    // "auto", "left", "right"
+std::optional<Facing> parseFacing(std::string_view name);
+
+inline constexpr int kDefaultTopK = 12;
+inline constexpr int kMaxTopK = 1000;
+inline constexpr int kPaperIterations = 315;  // the paper's run
+inline constexpr double kPaperEps = 0.001, kPaperStep = 0.00002;
+inline constexpr double kMaxFitTilt = 45.0;   // degrees, |tilt| of a fitted placement
+inline constexpr int kMaxTransformRounds = 4;
+
+struct BlendFitOptions {
+  FitMethod method = FitMethod::Simplex;
+  Facing facing = Facing::Auto;
+  double eps = kPaperEps;    // paper: central-difference step (> 0)
+  double step = kPaperStep;  // paper: gradient step t (> 0)
+  int iterations = -1;       // -1: the method's default (paper kPaperIterations, simplex SimplexDescentOptions);
+                             // 0: the weights stay at the start, only the placement is fitted
+  bool fitTilt = true;       // false: the axis stays horizontal (tilt 0; the rest of the placement is fitted)
+  int topK = kDefaultTopK;   // 2..kMaxTopK
+  std::vector<std::size_t> chosen;  // indices of the models to fit among (distinct, < models.size()); empty: all
+  std::vector<double> start;  // one per model (finite, >= 0, some chosen one > 0); empty: uniform over the fitted
+  glm::ivec2 photoSize{0};    // the frame of the placement (the photo the target mask came from); 0: the target's
+  IterationCallback callback;  // after every iteration of every phase (one running count over phases and facings;
+                               // w: one weight per model); false cancels
+};
+
+// The iteration budget of `options` (for a progress bar; a fit may stop earlier): per facing, paper N + 1
+// transform phase, simplex its iterations + rounds; twice that for Facing::Auto.
+int fitIterationBudget(const BlendFitOptions& options);
+
+struct BlendFitResult {
+  FitMethod method = FitMethod::Simplex;
+  std::vector<double> weights;      // one per model (0 for those not fitted), on the simplex
+  std::vector<std::size_t> fitted;  // indices of the models fitted (ascending), for the chosen facing
+  BodyPlacement placement;          // in the photo's raster frame (photoSize)
+  bool headRight = true;            // the chosen facing
+  // Final E of each facing fitted (nullopt for a facing not fitted).
+  std::optional<double> errorLeft, errorRight;
+  std::vector<double> errors;               // the chosen facing's E: the start, then after each iteration
+  std::vector<std::int64_t> evaluationsAt;  // evaluations done (all facings so far) when errors[i] was reached
+  std::int64_t evaluations = 0;             // outlines evaluated, all facings and phases
+  int iterations = 0;                       // of the chosen facing
+  bool cancelled = false;
+  bool oneHotWon = false;                   // step 4 replaced the optimised blend
+  Mask silhouette;                          // the fitted outline drawn by the objective (target size)
+  double iou = 0.0;                         // of `silhouette` against the target
+  double seconds = 0.0;
+};
+
+// Throws fish::Error(Usage) for fewer than 2 models to fit (chosen), a bad chosen index, bad eps/step/iterations/
+// topK, start weights of the wrong size; fish::Error(DataErr) for start weights negative, non-finite or 0 on every
+// chosen model, and for a photo size < 1.
+BlendFitResult fitBlendToMask(const std::vector<const CanonicalModel*>& models, SilhouetteObjective& objective,
+                              const BlendFitOptions& options = {});
+
+}  // namespace fish
