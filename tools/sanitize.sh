@@ -12,6 +12,7 @@ cd "$build"
 # Leak checking is on everywhere except the window tests: there GLFW's X11/GLX path loads Mesa's driver with dlopen
 # and unloads it before LeakSanitizer runs, so the driver's few hundred bytes show up as leaks from an unknown
 # module that no suppression can name. gl_context_test.egl_terminate deliberately switches off the named workaround
-# for Mesa's eglTerminate leak (src/gl/workarounds.h), so it is left out here.
-ASAN_OPTIONS=detect_leaks=1 ctest --output-on-failure --no-tests=error -j 2 --timeout 900 -LE window -E egl_terminate
+# for Mesa's eglTerminate leak (src/gl/workarounds.h), so it is left out here. Tests labelled "heavy" (the fit's
+# leave-one-out on the shared fish, tests/app/fit_loo_test.cpp: minutes each under the sanitizers) are skipped too.
+ASAN_OPTIONS=detect_leaks=1 ctest --output-on-failure --no-tests=error -j 2 --timeout 900 -LE 'window|heavy' -E egl_terminate
 ASAN_OPTIONS=detect_leaks=0 ctest --output-on-failure --no-tests=error -j 2 --timeout 900 -L window

@@ -16,3 +16,4 @@ echo "== benchmarks (figures only) =="
 "$build/tests/gl/render_bench" --benchmark_min_time=0.2
 "$build/tests/editor/editor_bench" --benchmark_min_time=0.2
 "$build/tests/gl/fit_bench"
+"$build/tests/gl/fit_loo_bench" --no-loo

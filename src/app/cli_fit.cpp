@@ -37,7 +37,7 @@ namespace fs = std::filesystem;
 const char* const k_fitUsage =
     "usage: fishmodel fit --db DIR --target MASK.png -o OUT.glb [--method paper|simplex] [--head left|right|auto]\n"
     "                     [--models A,B,...] [--top-k K] [--eps E] [--step T] [--iterations N] [--size WxH]\n"
-    "                     [--weights START.json] [--no-tilt]\n"
+    "                     [--weights START.json] [--no-tilt] [--evaluator gpu|cpu]\n"
     "\n"
     "Fits blend weights of the database models, and where the blend sits, so that the blended body's side-view\n"
     "silhouette matches a body mask (Tamiya & Dobashi): E = XOR pixel count of the rendered silhouette against the\n"
@@ -57,6 +57,9 @@ const char* const k_fitUsage =
     "  --top-k K          with more than K models, fit the K best alone (E of each after alignment); 2..1000,\n"
     "                     default 12\n"
     "  --no-tilt          keep the body axis horizontal (the rest of the placement is still fitted)\n"
+    "  --evaluator V      gpu (default): silhouettes drawn on a headless EGL context (the paper's renderer), 32 per\n"
+    "                     draw; cpu: the same E by a scanline count on the CPU (the tests' oracle; no GL needed,\n"
+    "                     and faster than a software GL renderer)\n"
     "  --eps E            paper: difference step (default 0.001), > 0\n"
     "  --step T           paper: gradient step (default 0.00002), > 0\n"
     "  --iterations N     iterations (default paper 315, simplex 60); 0 keeps the starting weights and fits only\n"
@@ -68,7 +71,7 @@ const char* const k_fitUsage =
     "\n"
     "Prints {\"method\",\"weights\":{NAME:w},\"fitted\":[NAME],\"iterations\",\"evaluations\",\"error\":[E per\n"
     "iteration, E(w0) first],\"iou\",\"seconds\",\"head_right\",\"facing\":{\"left\":E,\"right\":E},\"tilt_degrees\",\n"
-    "\"placement\":{\"tail\":[x,y],\"length\",\"height_scale\"},\"size\":[W,H],\"total_seconds\"} on stdout (seconds:\n"
+    "\"placement\":{\"tail\":[x,y],\"length\",\"height_scale\"},\"evaluator\",\"size\":[W,H],\"total_seconds\"} on stdout (seconds:\n"
     "the fit; facing: the final E of each facing fitted; tilt_degrees: the fitted axis tilt, positive = snout lower;\n"
     "placement: in the mask's photo pixels).\n";
 
@@ -89,6 +92,7 @@ struct FitArgs {
   BlendFitOptions options;
   std::optional<glm::ivec2> size;
   std::vector<std::string> models;  // --models
+  bool cpu = false;                 // --evaluator cpu
 };
 
 // --models A,B,...: at least 2 distinct non-empty names.
@@ -156,6 +160,10 @@ FitArgs parseFit(std::span<const std::string_view> args) {
       a.options.iterations = *n;
     } else if (arg == "--size") {
       a.size = parseSizeOption(arg, value(), kMaxFitSize);
+    } else if (arg == "--evaluator") {
+      const std::string_view v = value();
+      if (v != "gpu" && v != "cpu") usage("--evaluator must be gpu or cpu, got '" + std::string(v) + "'");
+      a.cpu = v == "cpu";
     } else if (arg == "--no-tilt") {
       a.options.fitTilt = false;
     } else {
@@ -254,15 +262,21 @@ int runFit(std::span<const std::string_view> args) {
   a.options.photoSize = {original.width, original.height};
 
   std::unique_ptr<gl::Context> context;
-  // This process draws nothing but ~80-triangle silhouettes into small framebuffers (at --size, or the mask's size).
-  gl::preferSingleThreadedRasterizer();
-  try {
-    context = gl::createHeadlessContext();
-  } catch (const Error& e) {
-    throw Error(ExitCode::Unavailable, std::string("no headless OpenGL 4.5 context: ") + e.what());
+  std::unique_ptr<SilhouetteObjective> objective;
+  if (a.cpu) {
+    objective = std::make_unique<CpuSilhouetteObjective>(target);
+  } else {
+    // This process draws nothing but small silhouettes into small framebuffers (at --size, or the mask's size).
+    gl::preferSingleThreadedRasterizer();
+    try {
+      context = gl::createHeadlessContext();
+    } catch (const Error& e) {
+      throw Error(ExitCode::Unavailable, std::string("no headless OpenGL 4.5 context: ") + e.what());
+    }
+    objective = std::make_unique<gl::GpuSilhouetteObjective>(target);
   }
-  gl::GpuSilhouetteObjective objective(target);
-  const BlendFitResult r = fitBlendToMask(models, objective, a.options);
+  const BlendFitResult r = fitBlendToMask(models, *objective, a.options);
+  objective.reset();  // its GL objects go while the context is current
 
   // The placement is in the original mask's frame already (photoSize): the saved model is the fitted one.
   const FishModel model = placeBlend(models, r.weights, r.placement, original.width, original.height);
@@ -290,6 +304,7 @@ int runFit(std::span<const std::string_view> args) {
                               {"facing", facing},
                               {"tilt_degrees", r.placement.tiltDegrees},
                               {"placement", placement},
+                              {"evaluator", a.cpu ? "cpu" : "gpu"},
                               {"size", {target.width, target.height}},
                               {"total_seconds", since(t0)}};
   std::cout << out.dump() << std::endl;

@@ -628,6 +628,8 @@ void FitPanel::drawContent(EditorApp& app) {
   ImGui::Text("IoU %.4f, %d iterations%s, %lld evaluations, %.2f s", out->result.iou, out->result.iterations,
               out->result.cancelled ? " (cancelled)" : "", static_cast<long long>(out->result.evaluations),
               out->result.seconds);
+  ImGui::TextDisabled("facing %s, tilt %.1f deg, height x %.3f", out->result.headRight ? "right" : "left",
+                      out->result.placement.tiltDegrees, out->result.placement.heightScale);
   for (std::size_t i = 0; i < out->names.size(); ++i) {
     if (i % 3 != 0) ImGui::SameLine();
     ImGui::TextDisabled("%s %.3f", out->names[i].c_str(), out->result.weights[i]);

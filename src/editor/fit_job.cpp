@@ -68,7 +68,8 @@ void FitJob::run(FitRequest request) {
     out.ok = true;
     char buf[160];
     std::snprintf(buf, sizeof buf, "Fit (%s)%s: %d iterations, %lld evaluations, E %.0f -> %.0f, IoU %.4f (%.2f s)",
-                  std::string(fitMethodName(out.result.method)).c_str(), out.result.cancelled ? " cancelled" : "", out.result.iterations,
+                  std::string(fitMethodName(out.result.method)).c_str(), out.result.cancelled ? " cancelled" : "",
+                  out.result.iterations,
                   static_cast<long long>(out.result.evaluations),
                   out.result.errors.empty() ? 0.0 : out.result.errors.front(),
                   out.result.errors.empty() ? 0.0 : out.result.errors.back(), out.result.iou, out.result.seconds);

@@ -684,28 +684,54 @@ RasterBox maskBox(const Mask& mask) {
 
 namespace {
 
-// Pixel spans [i0, i1) of row y inside the polygon (even-odd, pixel centres), clipped to [0, width).
+// Pixel spans [i0, i1) of row y inside the polygon (even-odd, pixel centres), clipped to [0, width). An edge
+// (p, q) crosses the centre line yc of a row when min(p.y, q.y) <= yc < max(p.y, q.y); edges are bucketed by their
+// first such row, so a row only looks at the edges that cross it (a few for a body outline, not all of them).
 template <typename F>
 void forEachSpan(const std::vector<glm::dvec2>& poly, int width, int height, F&& span) {
   const std::size_t n = poly.size();
-  if (n < 3) return;
-  double ymin = poly[0].y, ymax = poly[0].y;
-  for (const glm::dvec2 p : poly) {
+  if (n < 3 || height <= 0) return;
+  for (const glm::dvec2 p : poly)
     if (!std::isfinite(p.x) || !std::isfinite(p.y)) return;
-    ymin = std::min(ymin, p.y);
-    ymax = std::max(ymax, p.y);
+  struct Edge {
+    glm::dvec2 p, q;
+    int last;  // last row it crosses
+  };
+  thread_local std::vector<Edge> edges;
+  thread_local std::vector<std::vector<std::uint32_t>> starts;
+  thread_local std::vector<std::uint32_t> active;
+  thread_local std::vector<double> xs;
+  edges.clear();
+  active.clear();
+  if (starts.size() < static_cast<std::size_t>(height)) starts.resize(static_cast<std::size_t>(height));
+  int firstRow = height, lastRow = -1;
+  for (std::size_t i = 0; i < n; ++i) {
+    const glm::dvec2 p = poly[i], q = poly[(i + 1) % n];
+    const double lo = std::min(p.y, q.y), hi = std::max(p.y, q.y);
+    // Rows with lo <= r + 0.5 < hi.
+    const double r0 = std::max(std::ceil(lo - 0.5), 0.0), r1 = std::min(std::ceil(hi - 0.5) - 1.0, height - 1.0);
+    if (!(r0 <= r1)) continue;
+    const int a = static_cast<int>(r0), b = static_cast<int>(r1);
+    starts[static_cast<std::size_t>(a)].push_back(static_cast<std::uint32_t>(edges.size()));
+    edges.push_back({p, q, b});
+    firstRow = std::min(firstRow, a);
+    lastRow = std::max(lastRow, b);
   }
-  const int r0 = std::max(0, static_cast<int>(std::floor(ymin - 0.5))),
-            r1 = std::min(height - 1, static_cast<int>(std::ceil(ymax)));
-  std::vector<double> xs;
-  xs.reserve(16);
-  for (int y = r0; y <= r1; ++y) {
+  for (int y = firstRow; y <= lastRow; ++y) {
+    std::vector<std::uint32_t>& s = starts[static_cast<std::size_t>(y)];
+    active.insert(active.end(), s.begin(), s.end());
+    s.clear();
     const double yc = y + 0.5;
     xs.clear();
-    for (std::size_t i = 0; i < n; ++i) {
-      const glm::dvec2 p = poly[i], q = poly[(i + 1) % n];
+    std::size_t keep = 0;
+    for (const std::uint32_t e : active) {
+      const Edge& E = edges[e];
+      if (E.last < y) continue;
+      active[keep++] = e;
+      const glm::dvec2 p = E.p, q = E.q;
       if ((p.y <= yc) != (q.y <= yc)) xs.push_back(p.x + (yc - p.y) * (q.x - p.x) / (q.y - p.y));
     }
+    active.resize(keep);
     std::sort(xs.begin(), xs.end());
     for (std::size_t i = 0; i + 1 < xs.size(); i += 2) {
       // Pixel i is inside when xs[a] <= i + 0.5 < xs[b].
@@ -714,6 +740,7 @@ void forEachSpan(const std::vector<glm::dvec2>& poly, int width, int height, F&&
       if (b > a) span(y, static_cast<int>(a), static_cast<int>(b));
     }
   }
+  for (int y = std::max(firstRow, 0); y < height && y <= lastRow; ++y) starts[static_cast<std::size_t>(y)].clear();
 }
 
 }  // namespace

@@ -65,13 +65,15 @@ namespace {
 
 constexpr int kTransformLevels = 6;
 constexpr int kPollsPerLevel = 8;
+constexpr int kCoarseLevels = 2;  // the single models' alignment for the pre-selection
+constexpr std::int64_t kFineEvaluations = 600;  // budget of each fine weights phase between transform phases
 // Initial steps of the pose q = (dx, dy [fit px], dtilt [degrees], log length factor, log hs factor).
 constexpr std::array<double, 5> kPoseSteps = {2.0, 2.0, 1.0, 0.016, 0.032};
 constexpr double kMaxLogScale = 0.7;  // |log length factor|, |log hs factor| <= this (a factor of 2)
 constexpr double kMinElongation = 1.5;
 constexpr double kMaxMomentAspect = 3.0;
 // Beyond the topK best alone (moment placement), this many more are aligned before the topK are chosen.
-constexpr std::size_t kExtraAligned = 12;
+constexpr std::size_t kExtraAligned = 4;
 
 using Pose = std::array<double, 5>;
 
@@ -170,9 +172,9 @@ class FacingFit {
     const std::size_t n = P.candidates.size();
     const bool optimise = o.iterations != 0;
 
-    // Every candidate alone with the moment placement; the best of them (topK + kExtraAligned) aligned by their
-    // own transform phase, in lockstep (so the GPU draws them in batches); the fitted models are the topK of lowest
-    // aligned E, and the best of them is the one-hot guard.
+    // Every candidate alone with the moment placement; the best of them (topK + kExtraAligned) aligned by the
+    // coarse levels of their own transform phase, in lockstep (so the GPU draws them in batches); the fitted models
+    // are the topK of lowest aligned E, and the best of them (aligned to the finest level) is the one-hot guard.
     m_sub.resize(n);
     std::iota(m_sub.begin(), m_sub.end(), std::size_t{0});
     std::vector<State> alone(n);
@@ -195,9 +197,12 @@ class FacingFit {
       const std::size_t m = std::min(n, static_cast<std::size_t>(o.topK) + kExtraAligned);
       std::vector<State> states(m);
       for (std::size_t k = 0; k < m; ++k) states[k] = alone[order[k]];
-      transformPhases(states, nullptr);
+      transformPhases(states, nullptr, 0, kCoarseLevels);
       for (std::size_t k = 0; k < m; ++k) alone[order[k]] = states[k];
       std::stable_sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(m), byE);
+      std::vector<State> best = {alone[order.front()]};
+      transformPhases(best, nullptr, kCoarseLevels, kTransformLevels);
+      alone[order.front()] = best.front();
     }
     const std::size_t bestSingle = order.front();
     // The models fitted: every one with a start weight, then the best (aligned) up to topK.
@@ -276,6 +281,7 @@ class FacingFit {
       SimplexDescentOptions fine = so;
       fine.initialProbe = 0.02;
       fine.minProbe = std::min(fine.minProbe, fine.initialProbe);
+      fine.maxEvaluations = kFineEvaluations;
       for (int round = 0; round < kMaxTransformRounds && !P.cancelled; ++round) {
         const double before = e;
         transform();
@@ -316,18 +322,19 @@ class FacingFit {
   };
 
   // Compass search over the pose with the weights held, for several states in lockstep (one batch per poll): at
-  // each of kTransformLevels step sizes (kPoseSteps, halved each level), every state polls its 2 x 5 neighbours
-  // and moves to the best one that lowers its E, up to kPollsPerLevel times. `record` (when given) is called once
-  // per level with the first state's E.
-  void transformPhases(std::vector<State>& states, const Recorder* record) {
+  // each step size level in [firstLevel, endLevel) (kPoseSteps halved per level), every state polls its 2 x 5
+  // neighbours and moves to the best one that lowers its E, up to kPollsPerLevel times. `record` (when given) is
+  // called once per level with the first state's E.
+  void transformPhases(std::vector<State>& states, const Recorder* record, int firstLevel = 0,
+                       int endLevel = kTransformLevels) {
     const int dims = P.options.fitTilt ? 5 : 4;  // without the tilt: dx, dy, log length, log hs
     const int dimIndex[5] = {0, 1, 3, 4, 2};
-    double scale = 1.0;
+    double scale = std::ldexp(1.0, -firstLevel);
     std::vector<Pose> cands;
     std::vector<const std::vector<double>*> candW;
     std::vector<std::size_t> owner;
     std::vector<double> ec;
-    for (int level = 0; level < kTransformLevels && !P.cancelled; ++level, scale *= 0.5) {
+    for (int level = firstLevel; level < endLevel && !P.cancelled; ++level, scale *= 0.5) {
       std::vector<char> active(states.size(), 1);
       for (int poll = 0; poll < kPollsPerLevel; ++poll) {
         cands.clear();

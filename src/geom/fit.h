@@ -7,27 +7,32 @@
 //
 // What a fit does, for each facing asked (Facing::Auto: both, each to the end, the lower final E wins):
 //  1. Placement (BodyPlacement, in the photo's raster frame): a similarity of the canonical model (translation,
-//     rotation, one scale) plus an aspect term (the canonical height stretched by hs), initialised from the
-//     target's moments: the placed outline's centroid on the target's, its area the target's, its axis along the
-//     target's principal axis (0 when the target is not elongated, elongation < 1.5, or the fit's tilt is off), hs
-//     = 1. The placement is re-derived from the moments of every blend evaluated (so the weights describe shape,
-//     not position or size: a tail stub in the mask moves the centroid by its area share, where a bounding-box map
-//     would stretch the whole fish), corrected by a pose q = (dx, dy, dtilt, log length factor, log hs) that the
-//     transform phases optimise: a compass search (all 2 x 5 neighbours in one batch, the best strict improvement
-//     taken, steps halved 5 times from 2 px, 1 degree, 0.016, 0.032), with the weights held.
-//  2. Models: the chosen ones (options.chosen, all when empty); with more than topK of them, the topK of lowest E
-//     alone (one-hot weights, moment placement) for this facing (plus every model with a positive start weight).
-//  3. Weights (method):
-//     - Simplex: simplexDescent (the best single model as a start when it beats the start), then rounds of
-//       transform phase + a fine weights phase while a round gains (at most 4).
-//     - Paper: paperGradientDescent (central differences, eps, step t, N iterations; on the simplex, see
-//       optimize.h), then one transform phase.
+//     rotation, one scale) plus an aspect term (the canonical height stretched by hs), derived for every blend
+//     evaluated from its outline's moments and the target's: the placed outline's centroid on the target's, its
+//     area the target's, its axis along the target's principal axis (0 when the target is not elongated,
+//     elongation < 1.5, or the tilt is not fitted), hs such that its minor/major variance ratio is the target's.
+//     So the weights describe shape, not position, size or aspect (the paper specifies no normalisation; this is
+//     ours), and a tail stub left in the mask moves the centroid by its share of the area where a bounding-box map
+//     would stretch the whole fish by its length. A pose q = (dx, dy, dtilt, log length factor, log hs factor)
+//     corrects the moment placement; transform phases fit it by a compass search with the weights held (all 2 x 5
+//     neighbours in one batch, the best strict improvement taken, 6 levels of steps halving from 2 px, 1 degree,
+//     0.016, 0.032).
+//  2. Models: the chosen ones (options.chosen, all when empty). Each alone with the moment placement; the best
+//     topK + 4 of them aligned by two levels of a transform phase (in lockstep); the topK of lowest aligned E are
+//     fitted (plus every model with a positive start weight), and the best of them, aligned to the finest level, is
+//     the one-hot guard (4).
+//  3. Weights, from the start weights (default uniform over the fitted models) after a transform phase:
+//     - Simplex: simplexDescent (SimplexDescentOptions, no single-model start: from a vertex the descent stalls),
+//       then rounds of transform phase + a fine weights phase (probe 0.02, at most 600 evaluations) while a round
+//       gains (at most kMaxTransformRounds).
+//     - Paper: paperGradientDescent (the paper's central differences with eps and step t, N iterations, along the
+//       simplex and projected, see optimize.h), then a transform phase.
 //     iterations 0: the weights stay at the start; only the placement is fitted (the aligned baseline).
-//  4. Never worse than the best one-hot start: the single model of lowest E (step 2) gets its own transform phase
-//     and replaces the result when its E is lower (not with iterations 0).
+//  4. Never worse than the best single model: the guard replaces a result of higher E (not with iterations 0).
 // The fitted blend is saved with placeBlend(models, result.weights, result.placement, photo size): its side-view
 // body silhouette is the fitted outline at any size (the placement lives in the photo frame; a target resampled to
-// another size is drawn through the per-axis scale fit px / photo px, so nothing is lost mapping back).
+// another size is drawn through the per-axis scale fit px / photo px, which is also how `fishmodel render --size`
+// stretches the photo frame, so nothing is lost mapping back).
 #include <cstdint>
 #include <optional>
 #include <span>

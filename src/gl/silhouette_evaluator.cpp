@@ -238,6 +238,32 @@ void growRegion(PixelBox& r, const Points& points, int width, int height) {
   r.y1 = std::max(r.y1, clampi(std::floor(y1 - 0.49) + 1, height));
 }
 
+// Whether the even-odd interior of the quad (a, b, c, d) may hold a pixel centre (c + 0.5, r + 0.5): per centre row
+// it crosses, the spans between its edge crossings, widened by kCentreMargin px each way (more than the driver's
+// vertex snapping of 1/256 px and float rounding) so that only quads that certainly cover no centre are left out.
+constexpr double kCentreMargin = 1.0 / 64.0;
+bool mayCoverPixelCentre(const std::array<glm::vec2, 4>& quad) {
+  double y0 = quad[0].y, y1 = y0;
+  for (const glm::vec2& v : quad) y0 = std::min(y0, double(v.y)), y1 = std::max(y1, double(v.y));
+  const double firstRow = std::ceil(y0 - kCentreMargin - 0.5), lastRow = std::floor(y1 + kCentreMargin - 0.5);
+  for (double r = firstRow; r <= lastRow; ++r) {
+    // The row's centre line, moved within the margin to where the quad is widest: check the line at yc and at
+    // yc -+ margin (a sliver thinner than the margin is caught at one of them or is a few vertices' snapping).
+    for (const double yc : {r + 0.5, r + 0.5 - kCentreMargin, r + 0.5 + kCentreMargin}) {
+      double xs[4];
+      int m = 0;
+      for (int e = 0; e < 4; ++e) {
+        const glm::dvec2 p(quad[e]), q(quad[(e + 1) % 4]);
+        if ((p.y <= yc) != (q.y <= yc)) xs[m++] = p.x + (yc - p.y) * (q.x - p.x) / (q.y - p.y);
+      }
+      std::sort(xs, xs + m);
+      for (int i = 0; i + 1 < m; i += 2)
+        if (std::ceil(xs[i] - kCentreMargin - 0.5) <= std::floor(xs[i + 1] + kCentreMargin - 0.5)) return true;
+    }
+  }
+  return false;
+}
+
 // The indexed vertices of a triangle list.
 struct IndexedPoints {
   std::span<const glm::vec2> positions;
@@ -349,7 +375,9 @@ void SilhouetteEvaluator::polygonErrorsGroup(std::span<const std::span<const glm
     const std::uint32_t bit = static_cast<std::uint32_t>(k - 1);
     for (std::size_t i = 0; i < n; ++i) {
       const std::size_t j = (i + 1) % n;
-      if (q[i] == base[i] && q[j] == base[j]) continue;  // an empty quad
+      // A quad that covers no pixel centre toggles nothing: most of an iteration's probes move the outline by a
+      // small fraction of a pixel, and llvmpipe's time goes into setting up triangles.
+      if (!mayCoverPixelCentre({base[i], base[j], q[j], q[i]})) continue;
       for (const glm::vec2& v : {base[i], base[j], q[j], base[i], q[j], q[i]}) g.batch.push_back({v, bit});
     }
   }

@@ -53,7 +53,9 @@ std::string_view countPathName(CountPath path);  // "readback", "occlusion", "co
 // triangles) took 122 us by read-back, 243 us by occlusion query, 307 us by compute shader (fit_bench). The
 // read-back is only the region that can differ and the CPU loop vectorises; the other two pay for a second pass
 // whose texelFetch per pixel costs more on llvmpipe than the copy. A batch of nearby polygons (polygonErrors()) costs
-// far less per E: llvmpipe's time goes into the pixels drawn, and the batch draws one silhouette plus thin strips.
+// far less per E (fit_bench, 23 probes of one paper iteration: 5 to 6 times less than one E per draw): llvmpipe's
+// time goes into the pixels drawn and the triangles set up, and the batch draws one silhouette plus the thin quads
+// that cover a pixel centre. On llvmpipe the CPU's scanline count (fish::CpuSilhouetteObjective) is faster still.
 inline constexpr CountPath kDefaultCountPath = CountPath::Readback;
 
 class SilhouetteEvaluator {

@@ -30,6 +30,10 @@ endfunction()
 # render, bad inputs), run as child processes on synthetic models.
 fish_add_cli_gtest(fit_cli_tests fit_cli_test.cpp fit)
 
+# The fit on fish it has never seen: leave-one-out on the shared fish through build, segment, fit and render
+# (issue 9). Label "heavy" (tools/sanitize.sh skips it): minutes under a sanitizer.
+fish_add_cli_gtest(fit_loo_tests fit_loo_test.cpp heavy)
+
 # `db remove|rename` (remove then list, rename keeps the bytes, refused calls change nothing).
 fish_add_cli_gtest(db_cli_tests db_cli_test.cpp cli)
 

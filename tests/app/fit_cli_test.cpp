@@ -1,6 +1,7 @@
 // `fishmodel db add|list` and `fishmodel fit` as outside checks use them, run as child processes: the database round
-// trip, recovery of a known blend (weights and IoU), the --iterations 0 baseline, the saved model's render, and every
-// bad input's exit code with no output left behind (or an existing one untouched).
+// trip, recovery of a known blend (weights and IoU), the --iterations 0 baseline, the saved model's render (saved =
+// fitted, at the mask's size and at --size), --head / --models / --top-k, and every bad input's exit code with no
+// output left behind (or an existing one untouched).
 //
 // Models: three synthetic body-only fish (tests/gl/synthetic_fish.h: analytic profiles, built by fish::buildModel,
 // no GrabCut), so the suite is fast and deterministic. Target: the blend w* of their body outlines
@@ -177,9 +178,12 @@ TEST_F(FitCliTest, RecoversKnownBlendAndRendersIt) {
   EXPECT_EQ(j["error"].size(), std::size_t(j["iterations"].get<int>()) + 1);
   EXPECT_LE(j["error"].back().get<double>(), j["error"].front().get<double>());
   std::fprintf(stderr, "fit: %s\n", r.out.c_str());
+  EXPECT_TRUE(j["head_right"].get<bool>());
+  ASSERT_TRUE(j["facing"].contains("left") && j["facing"].contains("right")) << r.out;  // --head auto
+  EXPECT_LT(j["facing"]["right"].get<double>(), j["facing"]["left"].get<double>());
 
   // The saved model's body silhouette at the target's size against the fitted silhouette (geom's CPU rasterizer of
-  // the fitted outline, placed as the fit places it).
+  // the fitted outline placed by the reported placement) and against the target (the reported IoU).
   ASSERT_TRUE(fs::exists(out));
   const fs::path png = s_dir / "fit_silhouette.png";
   const Result rr = run("render " + quote(out) + " --silhouette --body-only -o " + quote(png));
@@ -191,23 +195,73 @@ TEST_F(FitCliTest, RecoversKnownBlendAndRendersIt) {
   for (const CanonicalModel& c : s_canonical) ptrs.push_back(&c);
   std::vector<glm::dvec2> outline, raster;
   blendBodyOutline(makeBodyBlendBasis(ptrs), w, true, outline);
-  placeInBox(outline, maskBox(s_target), j["head_right"].get<bool>(), raster);
+  BodyPlacement placement;
+  placement.headRight = j["head_right"].get<bool>();
+  placement.tiltDegrees = j["tilt_degrees"].get<double>();
+  placement.length = j["placement"]["length"].get<double>();
+  placement.heightScale = j["placement"]["height_scale"].get<double>();
+  placement.tail = glm::dvec2(j["placement"]["tail"][0].get<double>(), j["placement"]["tail"][1].get<double>()) + 0.5;
+  placement.apply(outline, raster);
   const Mask fitted = rasterizePolygon(raster, s_target.width, s_target.height);
-  EXPECT_GE(iou(rendered, fitted), 0.98);
-  EXPECT_GE(iou(rendered, s_target), 0.98);
+  EXPECT_GE(iou(rendered, fitted), 0.995);
+  EXPECT_NEAR(iou(rendered, s_target), j["iou"].get<double>(), 0.005);
   std::fprintf(stderr, "render vs fitted IoU %.4f, vs target %.4f\n", iou(rendered, fitted), iou(rendered, s_target));
 
-  // --size: the fit at another resolution; the saved model rendered at that size reproduces it.
+  // --size: the fit at another resolution (a non-uniform scale of the frame); the saved model rendered at that size
+  // gives the reported IoU against the resampled target, and at the mask's own size still fits it.
   const fs::path out2 = s_dir / "fit_small.glb";
   const Result rs = run("fit --db " + quote(db) + " --target " + quote(s_dir / "target.png") +
-                        " --size 170x106 -o " + quote(out2));
+                        " --size 170x140 -o " + quote(out2));
   ASSERT_EQ(rs.status, 0) << rs.err;
-  EXPECT_EQ(rs.json()["size"], nlohmann::json({170, 106}));
-  const Result rr2 = run("render " + quote(out2) + " --silhouette --body-only --size 170x106 -o " + quote(png));
+  EXPECT_EQ(rs.json()["size"], nlohmann::json({170, 140}));
+  const Result rr2 = run("render " + quote(out2) + " --silhouette --body-only --size 170x140 -o " + quote(png));
   ASSERT_EQ(rr2.status, 0) << rr2.err;
   EXPECT_GE(rs.json()["iou"].get<double>(), 0.97);
+  EXPECT_NEAR(iou(seg::loadMask(png), resampleMask(s_target, 170, 140)), rs.json()["iou"].get<double>(), 0.005);
+  const Result rr3 = run("render " + quote(out2) + " --silhouette --body-only -o " + quote(png));
+  ASSERT_EQ(rr3.status, 0) << rr3.err;
+  EXPECT_GE(iou(seg::loadMask(png), s_target), 0.96);
 }
 
+// --head, --models and --top-k: a facing forced is the only one fitted; the models left out get weight 0; with
+// more models than K only K are fitted.
+TEST_F(FitCliTest, FacingModelsAndTopK) {
+  const fs::path db = makeDb("db3h", {"a", "b", "c"});
+  const fs::path out = s_dir / "h.glb";
+  const std::string base = "fit --db " + quote(db) + " --target " + quote(s_dir / "target.png") + " -o " + quote(out);
+  Result r = run(base + " --head left");
+  ASSERT_EQ(r.status, 0) << r.err;
+  nlohmann::json j = r.json();
+  EXPECT_FALSE(j["head_right"].get<bool>());
+  EXPECT_TRUE(j["facing"].contains("left"));
+  EXPECT_FALSE(j["facing"].contains("right"));
+  const double wrongE = j["facing"]["left"].get<double>();
+  r = run(base + " --head right");
+  ASSERT_EQ(r.status, 0) << r.err;
+  j = r.json();
+  EXPECT_TRUE(j["head_right"].get<bool>());
+  EXPECT_FALSE(j["facing"].contains("left"));
+  EXPECT_LT(j["facing"]["right"].get<double>(), wrongE);
+
+  r = run(base + " --models c,a");
+  ASSERT_EQ(r.status, 0) << r.err;
+  j = r.json();
+  EXPECT_EQ(j["weights"]["b"].get<double>(), 0.0);
+  EXPECT_EQ(j["fitted"], nlohmann::json({"a", "c"}));
+  EXPECT_NEAR(j["weights"]["a"].get<double>() + j["weights"]["c"].get<double>(), 1.0, 1e-9);
+
+  r = run(base + " --top-k 2");
+  ASSERT_EQ(r.status, 0) << r.err;
+  j = r.json();
+  ASSERT_EQ(j["fitted"].size(), 2u) << r.out;
+  double outside = 0.0;
+  for (const char* n : {"a", "b", "c"})
+    if (std::find(j["fitted"].begin(), j["fitted"].end(), n) == j["fitted"].end())
+      outside += j["weights"][n].get<double>();
+  EXPECT_EQ(outside, 0.0);
+}
+
+// --iterations 0: the weights stay uniform, only the placement is fitted (its steps are the iterations reported).
 TEST_F(FitCliTest, IterationsZeroIsTheUniformBaseline) {
   const fs::path db = makeDb("db3b", {"a", "b", "c"});
   const fs::path out = s_dir / "base.glb";
@@ -216,16 +270,23 @@ TEST_F(FitCliTest, IterationsZeroIsTheUniformBaseline) {
   ASSERT_EQ(r.status, 0) << r.err;
   const nlohmann::json j = r.json();
   for (const char* n : {"a", "b", "c"}) EXPECT_DOUBLE_EQ(j["weights"][n].get<double>(), 1.0 / 3.0);
-  EXPECT_EQ(j["iterations"], 0);
-  EXPECT_EQ(j["error"].size(), 1u);
+  EXPECT_EQ(j["error"].size(), std::size_t(j["iterations"].get<int>()) + 1);
+  EXPECT_LE(j["error"].back().get<double>(), j["error"].front().get<double>());
   EXPECT_TRUE(fs::exists(out));
-  // The paper's method with a few iterations does not increase E here.
+  // The paper's method with a few iterations does not increase E here, and the weights stay on the simplex.
   const Result p = run("fit --db " + quote(db) + " --target " + quote(s_dir / "target.png") +
                        " --method paper --iterations 5 -o " + quote(out));
   ASSERT_EQ(p.status, 0) << p.err;
-  EXPECT_EQ(p.json()["method"], "paper");
-  EXPECT_EQ(p.json()["error"].size(), 6u);
-  EXPECT_LE(p.json()["error"].back().get<double>(), p.json()["error"].front().get<double>());
+  const nlohmann::json pj = p.json();
+  EXPECT_EQ(pj["method"], "paper");
+  EXPECT_EQ(pj["error"].size(), std::size_t(pj["iterations"].get<int>()) + 1);
+  EXPECT_LE(pj["error"].back().get<double>(), j["error"].back().get<double>());
+  double sum = 0.0;
+  for (const char* n : {"a", "b", "c"}) {
+    EXPECT_GE(pj["weights"][n].get<double>(), 0.0);
+    sum += pj["weights"][n].get<double>();
+  }
+  EXPECT_NEAR(sum, 1.0, 1e-9);
 }
 
 TEST_F(FitCliTest, BadInputs) {
@@ -239,6 +300,7 @@ TEST_F(FitCliTest, BadInputs) {
   writeBytes(s_dir / "w_neg.json", R"({"a": 0.5, "b": -0.25})");
   writeBytes(s_dir / "w_nan.json", R"({"a": NaN, "b": 1})");
   writeBytes(s_dir / "w_zero.json", R"({"a": 0})");
+  writeBytes(s_dir / "w_a.json", R"({"a": 1})");  // all of it on a model --models leaves out
   struct Case {
     std::string args;
     int status;
@@ -263,6 +325,19 @@ TEST_F(FitCliTest, BadInputs) {
       {"--db " + quote(db) + target + " --method nope", 64},
       {"--db " + quote(db) + target + " --iterations -1", 64},
       {"--db " + quote(db), 64},
+      {"--db " + quote(db) + target + " --head up", 64},
+      {"--db " + quote(db) + target + " --head", 64},
+      {"--db " + quote(db) + target + " --head Left", 64},
+      {"--db " + quote(db) + target + " --models a,zzz", 65},
+      {"--db " + quote(db) + target + " --models a", 64},
+      {"--db " + quote(db) + target + " --models a,a", 64},
+      {"--db " + quote(db) + target + " --models a,,b", 64},
+      {"--db " + quote(db) + target + " --models ,", 64},
+      {"--db " + quote(db) + target + " --models b,c --weights " + quote(s_dir / "w_a.json"), 65},
+      {"--db " + quote(db) + target + " --top-k 1", 64},
+      {"--db " + quote(db) + target + " --top-k 1001", 64},
+      {"--db " + quote(db) + target + " --top-k twelve", 64},
+      {"--db " + quote(db) + target + " --top-k -3", 64},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.args);

@@ -353,7 +353,9 @@ TEST_F(BlendStageTest, PaperFitDecreasesEAndCancelStopsEarly) {
   stage().waitForFit(*app);
   ASSERT_TRUE(stage().fitOutcome() && stage().fitOutcome()->ok) << app->message();
   const auto& e = stage().fitOutcome()->result.errors;
-  ASSERT_EQ(e.size(), 6u);
+  // The start, then every iteration: the placement's steps and the 5 of the paper's method.
+  ASSERT_EQ(e.size(), std::size_t(stage().fitOutcome()->result.iterations) + 1);
+  EXPECT_GE(stage().fitOutcome()->result.iterations, 5);
   EXPECT_LT(e.back(), e.front());
   // A long paper run, cancelled as soon as it has started: it stops well before its budget.
   s.iterations = 100000;
@@ -375,6 +377,41 @@ TEST_F(BlendStageTest, PaperFitDecreasesEAndCancelStopsEarly) {
   s.eps = 0.0;
   EXPECT_FALSE(stage().startFit(*app));
   EXPECT_TRUE(app->messageIsError());
+}
+
+// The fit uses the ticked models (all when none is ticked; one alone is refused) and the document's facing: with no
+// model both facings are fitted, after Apply only the applied model's.
+TEST_F(BlendStageTest, FitUsesTheTickedModelsAndTheDocumentsFacing) {
+  openDatabase();
+  setBlendTarget();
+  stage().weights().choose("a", true);
+  EXPECT_NE(stage().fitBlocker(*app).find("tick at least 2"), std::string::npos) << stage().fitBlocker(*app);
+  EXPECT_FALSE(stage().startFit(*app));
+  stage().weights().choose("a", false);
+  stage().weights().choose("b", true);
+  stage().weights().choose("c", true);
+  EXPECT_EQ(stage().fitBlocker(*app), "");
+  ASSERT_TRUE(stage().startFit(*app)) << app->message();
+  stage().waitForFit(*app);
+  ASSERT_TRUE(stage().fitOutcome() && stage().fitOutcome()->ok) << app->message();
+  const BlendFitResult& r = stage().fitOutcome()->result;
+  EXPECT_EQ(r.weights[0], 0.0);  // a is not ticked
+  EXPECT_EQ(r.fitted, (std::vector<std::size_t>{1, 2}));
+  EXPECT_TRUE(r.errorLeft.has_value() && r.errorRight.has_value()) << "no model yet: both facings";
+  EXPECT_TRUE(r.headRight);
+  ASSERT_TRUE(stage().applyFit(*app)) << app->message();
+  ASSERT_TRUE(app->document().hasModel());
+  EXPECT_EQ(fitFacing(app->document().model(), app->document().modelParams()), Facing::Right);
+  ASSERT_TRUE(stage().startFit(*app)) << app->message();
+  stage().waitForFit(*app);
+  ASSERT_TRUE(stage().fitOutcome() && stage().fitOutcome()->ok) << app->message();
+  EXPECT_FALSE(stage().fitOutcome()->result.errorLeft.has_value()) << "the document's facing is known";
+  EXPECT_TRUE(stage().fitOutcome()->result.errorRight.has_value());
+  // fitFacing without a model: the parameters' override, else auto.
+  ModelParams params;
+  EXPECT_EQ(fitFacing(std::nullopt, params), Facing::Auto);
+  params.headRight = false;
+  EXPECT_EQ(fitFacing(std::nullopt, params), Facing::Left);
 }
 
 TEST_F(BlendStageTest, FitNeedsABodyMaskAndTwoModels) {

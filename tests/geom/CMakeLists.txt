@@ -29,3 +29,10 @@ fish_add_gtest(blend_dataset_tests
   SOURCES blend_dataset_test.cpp
   LIBS fish_geom fish_seg
   LABELS unit)
+
+# The fit use case on the CPU objective: known-weight recovery on the shared fish (built in-process with GrabCut),
+# a tail stub, saved = fitted at two sizes, facing, chosen models and top-K, the one-hot guard, bad options.
+fish_add_gtest(fit_tests
+  SOURCES fit_test.cpp
+  LIBS fish_geom fish_seg
+  LABELS unit)

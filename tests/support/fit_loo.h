@@ -16,10 +16,7 @@
 //   deep, slim  heights x 1.15 / x 0.87 (only in the large benchmark database: the fit's aspect term makes them
 //               nearly redundant)
 // Needs fish_seg (OpenCV GrabCut) and fish_geom, and FISH_DATA_DIR.
-#include <algorithm>
-#include <array>
 #include <cmath>
-#include <cstdlib>
 #include <filesystem>
 #include <functional>
 #include <numbers>
@@ -123,38 +120,6 @@ inline CanonicalModel flipVertically(CanonicalModel c) {
   return c;
 }
 
-// Heights above the centre line scaled by `up`, below it by `down` (sections: control points by the sign of u,
-// the outline about the centre offset interpolated at its x; fins: attachments likewise).
-template <class U, class D>
-CanonicalModel scaleBackBellyAt(CanonicalModel c, U up, D down) {
-  auto offsetAt = [&](double x) {
-    const double f = std::clamp(x * kCanonSections - 0.5, 0.0, kCanonSections - 1.0);
-    const int k = std::min(static_cast<int>(f), kCanonSections - 2);
-    const double t = f - k;
-    return c.sections[k].offset + t * (c.sections[k + 1].offset - c.sections[k].offset);
-  };
-  std::array<glm::dvec2, kCanonOutlinePoints> outline = c.outline;
-  for (glm::dvec2& p : outline) {
-    const double o = offsetAt(p.x), d = p.y - o;
-    p.y = o + d * (d > 0 ? up(p.x) : down(p.x));
-  }
-  for (CanonicalFin& fin : c.fins) {
-    const double o = offsetAt(fin.attach.x), d = fin.attach.y - o;
-    fin.attach.y = o + d * (d > 0 ? up(fin.attach.x) : down(fin.attach.x));
-  }
-  for (int k = 0; k < kCanonSections; ++k) {
-    CanonicalSection& s = c.sections[k];
-    const double x = (k + 0.5) / kCanonSections;
-    for (glm::dvec2& p : s.shape) p.x *= p.x > 0 ? up(x) : down(x);
-    s.a *= 0.5 * (up(x) + down(x));
-  }
-  c.outline = outline;
-  return c;
-}
-
-inline CanonicalModel scaleBackBelly(CanonicalModel c, double up, double down) {
-  return scaleBackBellyAt(c, [up](double) { return up; }, [down](double) { return down; });
-}
 struct NamedModel {
   std::string name;
   CanonicalModel model;
@@ -167,29 +132,7 @@ inline std::vector<NamedModel> looVariants(const std::string& name, const Canoni
   v.push_back({name + "_taper_head", scaleHeights(c, [](double x) { return 1.25 - 0.5 * x; })});
   v.push_back({name + "_arch", raiseCentre(c, [pi](double x) { return 0.03 * std::sin(pi * x); })});
   v.push_back({name + "_sag", raiseCentre(c, [pi](double x) { return -0.03 * std::sin(pi * x); })});
-  if (!std::getenv("LOO_NOFLIP")) v.push_back({name + "_flip", flipVertically(c)});
-  if (std::getenv("LOO_MORE")) {
-    v.push_back({name + "_back_up", scaleBackBelly(c, 1.3, 1.0)});
-    v.push_back({name + "_belly_up", scaleBackBelly(c, 1.0, 1.3)});
-    v.push_back({name + "_back_down", scaleBackBelly(c, 0.75, 1.0)});
-    v.push_back({name + "_belly_down", scaleBackBelly(c, 1.0, 0.75)});
-    v.push_back({name + "_taper_tail2", scaleHeights(c, [](double x) { return 0.6 + 0.8 * x; })});
-    v.push_back({name + "_taper_head2", scaleHeights(c, [](double x) { return 1.4 - 0.8 * x; })});
-  }
-  if (std::getenv("LOO_SHEAR")) {
-    v.push_back({name + "_shear_up", raiseCentre(c, [](double x) { return 0.08 * (x - 0.5); })});
-    v.push_back({name + "_shear_down", raiseCentre(c, [](double x) { return -0.08 * (x - 0.5); })});
-  }
-  if (std::getenv("LOO_BUMPS")) {
-    for (const double at : {0.15, 0.5, 0.85})
-      for (const double amp : {0.25, -0.25}) {
-        auto bump = [at, amp](double x) { return 1.0 + amp * std::exp(-(x - at) * (x - at) / (0.2 * 0.2)); };
-        auto one = [](double) { return 1.0; };
-        const std::string tag = std::to_string(int(at * 100)) + (amp > 0 ? "p" : "m");
-        v.push_back({name + "_back" + tag, scaleBackBellyAt(c, bump, one)});
-        v.push_back({name + "_belly" + tag, scaleBackBellyAt(c, one, bump)});
-      }
-  }
+  v.push_back({name + "_flip", flipVertically(c)});
   if (heightScales) {
     v.push_back({name + "_deep", scaleHeights(c, [](double) { return 1.15; })});
     v.push_back({name + "_slim", scaleHeights(c, [](double) { return 0.87; })});
