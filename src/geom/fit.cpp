@@ -172,9 +172,10 @@ class FacingFit {
     const std::size_t n = P.candidates.size();
     const bool optimise = o.iterations != 0;
 
-    // Every candidate alone with the moment placement; the best of them (topK + kExtraAligned) aligned by the
-    // coarse levels of their own transform phase, in lockstep (so the GPU draws them in batches); the fitted models
-    // are the topK of lowest aligned E, and the best of them (aligned to the finest level) is the one-hot guard.
+    // Every candidate alone with the moment placement. With more than topK of them, the best topK + kExtraAligned
+    // are aligned by the coarse levels of their own transform phase, in lockstep (so the GPU draws them in
+    // batches), and the topK of lowest aligned E are fitted. The best of them is the one-hot guard (aligned to the
+    // finest level at the end).
     m_sub.resize(n);
     std::iota(m_sub.begin(), m_sub.end(), std::size_t{0});
     std::vector<State> alone(n);
@@ -193,16 +194,14 @@ class FacingFit {
     std::iota(order.begin(), order.end(), std::size_t{0});
     auto byE = [&](std::size_t a, std::size_t b) { return alone[a].e < alone[b].e; };
     std::stable_sort(order.begin(), order.end(), byE);
-    if (optimise) {
+    const bool preselect = optimise && n > static_cast<std::size_t>(o.topK);
+    if (preselect) {
       const std::size_t m = std::min(n, static_cast<std::size_t>(o.topK) + kExtraAligned);
       std::vector<State> states(m);
       for (std::size_t k = 0; k < m; ++k) states[k] = alone[order[k]];
       transformPhases(states, nullptr, 0, kCoarseLevels);
       for (std::size_t k = 0; k < m; ++k) alone[order[k]] = states[k];
       std::stable_sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(m), byE);
-      std::vector<State> best = {alone[order.front()]};
-      transformPhases(best, nullptr, kCoarseLevels, kTransformLevels);
-      alone[order.front()] = best.front();
     }
     const std::size_t bestSingle = order.front();
     // The models fitted: every one with a start weight, then the best (aligned) up to topK.
@@ -289,7 +288,17 @@ class FacingFit {
         if (!(e < before)) break;
       }
     }
-    // The one-hot guard: the best aligned single model replaces a worse result.
+    // The one-hot guard: the best single model, aligned to the finest level (from where the pre-selection left it),
+    // replaces a worse result.
+    if (optimise && !P.cancelled) {
+      std::vector<State> best = {alone[bestSingle]};
+      std::vector<std::size_t> sub = m_sub;
+      m_sub.resize(n);
+      std::iota(m_sub.begin(), m_sub.end(), std::size_t{0});
+      transformPhases(best, nullptr, preselect ? kCoarseLevels : 0, kTransformLevels);
+      m_sub = std::move(sub);
+      alone[bestSingle] = best.front();
+    }
     if (optimise && !P.cancelled && alone[bestSingle].e < e) {
       const std::size_t k =
           static_cast<std::size_t>(std::find(m_sub.begin(), m_sub.end(), bestSingle) - m_sub.begin());

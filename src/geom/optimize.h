@@ -38,10 +38,17 @@ struct OptimizeResult {
 };
 
 // (a) The paper's method (Tamiya & Dobashi): central differences of E with step eps, then w <- w - t grad E, for a
-// fixed number of iterations (paper: eps = 0.001, t = 0.00002, 315 iterations). In the paper's terms: the blend
-// S(w) = sum w_i S_i of the database models, R(w) its rendered silhouette, E(w) = sum_p (R_p(w) - I_p)^2 against
-// the target mask I, dE/dw_i = (E(w + eps e_i) - E(w - eps e_i)) / (2 eps), w' = w - t grad E. The paper leaves
-// open what a weight sum other than 1 means; here the weights stay on the simplex:
+// fixed number of iterations (paper: eps = 0.001, t = 0.00002, 315 iterations). The paper's weight fitting, step by
+// step (its equations (1)-(5) as this code reads them):
+//   (1) the blend S(w) = sum_i w_i S_i of the database models;
+//   (2) R(w), the rendered silhouette of S(w);
+//   (3) E(w) = sum_p (R_p(w) - I_p)^2 against the target mask I (the XOR count for binary images);
+//   (4) dE/dw_i = (E(w + eps e_i) - E(w - eps e_i)) / (2 eps);
+//   (5) w' = w - t grad E.
+// Taken literally, (1) with a sum of weights other than 1 scales the fish, which a placement normalised to the
+// target takes away again: E would not change along w -> c w, nothing would hold the sum, and with the sum at 0
+// there is no fish at all (the earlier implementation normalised by the sum, so its iterates drifted, went
+// negative and could stop). Here the weights stay on the simplex, which changes (4) and (5) only:
 //  - the differences are taken along the simplex: e_i is replaced by d_i = e_i - (1/n, ..., 1/n) (sum d_i = 0), so
 //    every probe w +- eps d_i and every step keeps sum w = 1 exactly, E is the blend of the weights as given (no
 //    division by a sum that could drift or reach 0), and grad E is the paper's gradient minus its mean (the

@@ -4,9 +4,9 @@
 // body mask; `fishmodel fit` with --head auto at the photo's size and at --size 341x213, then `fishmodel render OUT.glb
 // --silhouette --body-only [--size 341x213]` against the (resampled) target. Asserted for every target, both sizes:
 //   - saved = fitted: the re-rendered IoU is the reported one within 0.005;
-//   - above the uniform weights (`fit --iterations 0 --top-k 1000` with the chosen facing: the same alignment);
-//   - never worse than the best single model aligned (each one-hot start, iterations 0, fitted in-process with the
-//     CPU objective: the GPU and the CPU rasteriser may break ties on edges differently, hence 0.002 of slack);
+//   - above the uniform weights and never worse than the best single model (0.002 of slack: the GPU and the CPU
+//     rasteriser may break ties on edges differently), both aligned the same way with the chosen facing (the
+//     weights held, iterations 0, fitted in-process with the CPU objective);
 // and over the 7: the re-rendered IoU's floor and mean (kFloor* below; the goals are printed next to them).
 // The facings --head auto finds are printed, not asserted: with this database two or three of the seven are fitted
 // better mirrored (yellow_gourami_01 is deepest at its tail, dolphinfish resembles it turned round, coraltrout is
@@ -178,29 +178,23 @@ void runLeaveOneOut(const std::string& method, bool paperSize) {
       row.rendered = iou(seg::loadMask(png), target);
       EXPECT_NEAR(row.rendered, row.reported, kSavedTolerance) << "the saved model is not the fitted one";
 
-      // Baselines with the chosen facing: uniform weights over the whole database, and each single model.
-      std::vector<std::string> uniform = {"fit",           "--db",     d.db(t).string(), "--target",
-                                          d.mask(t).string(), "--iterations", "0",      "--top-k",
-                                          "1000",          "--head",   headRight ? "right" : "left",
-                                          "-o",            (scratch / "uniform.glb").string()};
-      uniform.insert(uniform.end(), sizeArgs.begin(), sizeArgs.end());
-      const test::ChildResult u = test::runFishmodel(uniform, scratch, false, 300);
-      ASSERT_EQ(u.status, 0) << u.err;
-      row.uniform = nlohmann::json::parse(u.out)["iou"].get<double>();
-      EXPECT_GT(row.rendered, row.uniform) << "not above the uniform weights";
+      // Baselines with the chosen facing, in-process with the CPU objective: uniform weights over the whole database
+      // and each single model, the weights held and the placement fitted (iterations 0).
       const std::vector<CanonicalModel> db = loadDatabase(d.db(t));
       std::vector<const CanonicalModel*> ptrs;
       for (const CanonicalModel& m : db) ptrs.push_back(&m);
       CpuSilhouetteObjective cpu(target);
-      BlendFitOptions one;
-      one.iterations = 0;
-      one.topK = kMaxTopK;
-      one.facing = headRight ? Facing::Right : Facing::Left;
-      one.photoSize = {photoMask.width, photoMask.height};
+      BlendFitOptions base;
+      base.iterations = 0;
+      base.topK = kMaxTopK;
+      base.facing = headRight ? Facing::Right : Facing::Left;
+      base.photoSize = {photoMask.width, photoMask.height};
+      row.uniform = fitBlendToMask(ptrs, cpu, base).iou;
+      EXPECT_GT(row.rendered, row.uniform) << "not above the uniform weights";
       for (std::size_t i = 0; i < ptrs.size(); ++i) {
-        one.start.assign(ptrs.size(), 0.0);
-        one.start[i] = 1.0;
-        row.oneHot = std::max(row.oneHot, fitBlendToMask(ptrs, cpu, one).iou);
+        base.start.assign(ptrs.size(), 0.0);
+        base.start[i] = 1.0;
+        row.oneHot = std::max(row.oneHot, fitBlendToMask(ptrs, cpu, base).iou);
       }
       EXPECT_GE(row.reported, row.oneHot - kOneHotSlack) << "worse than the best single model";
       rows.push_back(row);

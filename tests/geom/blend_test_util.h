@@ -1,6 +1,6 @@
 #pragma once
-// Synthetic database fish for the blend and optimiser tests: bodies of different shapes (that survive the
-// bounding-box normalisation of the silhouette fit: aspect alone would not), optional fins, coloured textures.
+// Synthetic database fish for the blend and optimiser tests: bodies of different shapes (not only of different
+// aspect, which the fit's placement takes away), optional fins, coloured textures.
 #include <cmath>
 #include <cstdint>
 #include <functional>

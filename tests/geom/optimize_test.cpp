@@ -132,7 +132,8 @@ TEST(OptimizerTest, SimplexDescentOnSmoothObjective) {
   EXPECT_NEAR(r.weights[2], 0.3, 0.01);
 }
 
-// The CPU objective: blended body outline -> the target's bounding box -> XOR count against the target.
+// A CPU objective for the optimisers alone: blended body outline -> the target's bounding box (a fixed map, so the
+// weights have all to do; the fit's own placement is in geom/fit.h) -> XOR count against the target.
 struct SilhouetteProblem {
   std::vector<CanonicalModel> models;
   BodyBlendBasis basis;
