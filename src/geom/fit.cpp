@@ -74,6 +74,8 @@ constexpr double kMinElongation = 1.5;
 constexpr double kMaxMomentAspect = 3.0;
 // Beyond the topK best alone (moment placement), this many more are aligned before the topK are chosen.
 constexpr std::size_t kExtraAligned = 4;
+// The one-hot guard aligns this many of the best single models to the finest level and keeps the lowest E.
+constexpr std::size_t kGuardSingles = 3;
 
 using Pose = std::array<double, 5>;
 
@@ -174,7 +176,7 @@ class FacingFit {
 
     // Every candidate alone with the moment placement. With more than topK of them, the best topK + kExtraAligned
     // are aligned by the coarse levels of their own transform phase, in lockstep (so the GPU draws them in
-    // batches), and the topK of lowest aligned E are fitted. The best of them is the one-hot guard (aligned to the
+    // batches), and the topK of lowest aligned E are fitted. The best of them make the one-hot guard (aligned to the
     // finest level at the end).
     m_sub.resize(n);
     std::iota(m_sub.begin(), m_sub.end(), std::size_t{0});
@@ -288,24 +290,35 @@ class FacingFit {
         if (!(e < before)) break;
       }
     }
-    // The one-hot guard: the best single model, aligned to the finest level (from where the pre-selection left it),
-    // replaces a worse result.
+    // The one-hot guard: the best single models, aligned to the finest level (from where the pre-selection left
+    // them); the best of them replaces a worse result.
+    std::size_t guard = bestSingle;
     if (optimise && !P.cancelled) {
-      std::vector<State> best = {alone[bestSingle]};
+      // The kGuardSingles best (by the pre-selection's E), in lockstep; the lowest E of them is the guard.
+      const std::size_t g = std::min(n, kGuardSingles);
+      std::vector<State> best(g);
+      for (std::size_t k = 0; k < g; ++k) best[k] = alone[order[k]];
       std::vector<std::size_t> sub = m_sub;
       m_sub.resize(n);
       std::iota(m_sub.begin(), m_sub.end(), std::size_t{0});
       transformPhases(best, nullptr, preselect ? kCoarseLevels : 0, kTransformLevels);
       m_sub = std::move(sub);
-      alone[bestSingle] = best.front();
+      for (std::size_t k = 0; k < g; ++k) {
+        alone[order[k]] = best[k];
+        if (best[k].e < alone[guard].e) guard = order[k];
+      }
     }
-    if (optimise && !P.cancelled && alone[bestSingle].e < e) {
-      const std::size_t k =
-          static_cast<std::size_t>(std::find(m_sub.begin(), m_sub.end(), bestSingle) - m_sub.begin());
-      w.assign(m, 0.0);
+    if (optimise && !P.cancelled && alone[guard].e < e) {
+      // The guard's model may not be among the fitted ones (it came third by the coarse E): then it joins them.
+      if (std::find(m_sub.begin(), m_sub.end(), guard) == m_sub.end()) {
+        m_sub.insert(std::upper_bound(m_sub.begin(), m_sub.end(), guard), guard);
+        r.sub = m_sub;
+      }
+      const std::size_t k = static_cast<std::size_t>(std::find(m_sub.begin(), m_sub.end(), guard) - m_sub.begin());
+      w.assign(m_sub.size(), 0.0);
       w[k] = 1.0;
-      q = alone[bestSingle].q;
-      e = alone[bestSingle].e;
+      q = alone[guard].q;
+      e = alone[guard].e;
       r.oneHotWon = true;
       r.errors.push_back(e);
       r.evaluationsAt.push_back(P.evaluations);

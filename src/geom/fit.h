@@ -19,8 +19,8 @@
 //     0.016, 0.032).
 //  2. Models: the chosen ones (options.chosen, all when empty). Each alone with the moment placement; the best
 //     topK + 4 of them (when there are more than topK) aligned by two levels of a transform phase (in lockstep); the
-//     topK of lowest aligned E are fitted (plus every model with a positive start weight); the best of them, aligned
-//     to the finest level at the end, is the one-hot guard (4).
+//     topK of lowest aligned E are fitted (plus every model with a positive start weight). The 3 best of them are
+//     aligned to the finest level at the end; the lowest E of those is the one-hot guard (4).
 //  3. Weights, from the start weights (default uniform over the fitted models) after a transform phase:
 //     - Simplex: simplexDescent (SimplexDescentOptions, no single-model start: from a vertex the descent stalls),
 //       then rounds of transform phase + a fine weights phase (probe 0.02, at most 600 evaluations) while a round

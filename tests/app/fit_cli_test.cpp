@@ -242,6 +242,8 @@ TEST_F(FitCliTest, FacingModelsAndTopK) {
   EXPECT_TRUE(j["head_right"].get<bool>());
   EXPECT_FALSE(j["facing"].contains("left"));
   EXPECT_LT(j["facing"]["right"].get<double>(), wrongE);
+  EXPECT_EQ(j["evaluator"], "gpu");
+  const double gpuIou = j["iou"].get<double>();
 
   r = run(base + " --models c,a");
   ASSERT_EQ(r.status, 0) << r.err;
@@ -249,6 +251,12 @@ TEST_F(FitCliTest, FacingModelsAndTopK) {
   EXPECT_EQ(j["weights"]["b"].get<double>(), 0.0);
   EXPECT_EQ(j["fitted"], nlohmann::json({"a", "c"}));
   EXPECT_NEAR(j["weights"]["a"].get<double>() + j["weights"]["c"].get<double>(), 1.0, 1e-9);
+
+  // The CPU evaluator: the same fit within the pixels the two rasterisers break ties on, no GL context needed.
+  r = run(base + " --head right --evaluator cpu");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.json()["evaluator"], "cpu");
+  EXPECT_NEAR(r.json()["iou"].get<double>(), gpuIou, 0.005);
 
   r = run(base + " --top-k 2");
   ASSERT_EQ(r.status, 0) << r.err;
@@ -338,6 +346,7 @@ TEST_F(FitCliTest, BadInputs) {
       {"--db " + quote(db) + target + " --top-k 1001", 64},
       {"--db " + quote(db) + target + " --top-k twelve", 64},
       {"--db " + quote(db) + target + " --top-k -3", 64},
+      {"--db " + quote(db) + target + " --evaluator opencl", 64},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.args);

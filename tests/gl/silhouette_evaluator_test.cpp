@@ -265,6 +265,31 @@ TEST_F(SilhouetteEvaluatorTest, BlendedOutlineMatchesGeomRasterizer) {
     EXPECT_LE(std::abs(alone[k] - oracle[k]), double(differing));
     EXPECT_LE(std::abs(batched[k] - oracle[k]), double(differing));
   }
+  // The probes of one paper iteration (weights +- 0.001 along the simplex, moment-placed as the fit places them):
+  // the batch, whose quads mostly cover no pixel centre and are skipped, equals one at a time exactly.
+  for (const bool right : {true, false}) {
+    std::vector<std::vector<glm::dvec2>> probes;
+    const ShapeMoments tm = maskMoments(target);
+    for (int k = 0; k < 23; ++k) {
+      std::vector<double> w = {1.0 / 3, 1.0 / 3, 1.0 / 3};
+      if (k > 0) {
+        const int i = (k - 1) / 2;
+        const double sgn = (k - 1) % 2 ? -1.0 : 1.0;
+        for (int j = 0; j < 3; ++j) w[j] += sgn * 0.001 * ((j == i ? 1.0 : 0.0) - 1.0 / 3) * (1 + k / 7);
+      }
+      std::vector<glm::dvec2> outline, placed;
+      blendBodyOutline(basis, w, true, outline);
+      momentPlacement(polygonMoments(outline), tm, right, 1.5, 1.05).apply(outline, placed);
+      probes.push_back(placed);
+    }
+    std::vector<double> b(probes.size()), one(probes.size());
+    gpu.setBatched(true);
+    gpu.errors(probes, b);
+    gpu.setBatched(false);
+    gpu.errors(probes, one);
+    EXPECT_EQ(b, one);
+    EXPECT_NE(std::adjacent_find(one.begin(), one.end(), std::not_equal_to<>()), one.end()) << "all probes alike";
+  }
   // The batch through the other counting paths of error() changes nothing.
   for (CountPath path : {CountPath::OcclusionQuery, CountPath::Compute}) {
     gpu.evaluator().setCountPath(path);
