@@ -207,23 +207,32 @@ OptimizeResult simplexDescent(const BatchObjective& objective, std::vector<doubl
       gmax = std::max(gmax, std::abs(d));
     }
     bool improved = false;
-    if (gmax > 0.0) {
+    if (gmax > 0.0 && r.evaluations < opt.maxEvaluations) {
+      // Backtracking line search: every step of it in one batch (t, t/2, ... maxBacktracks times), the longest that
+      // lowers E taken, as a sequential search would.
+      const int steps = static_cast<int>(
+          std::min<std::int64_t>(opt.maxBacktracks + 1, opt.maxEvaluations - r.evaluations));
+      batch.assign(static_cast<std::size_t>(steps), std::vector<double>(n));
+      std::vector<double> ts(static_cast<std::size_t>(steps));
       double t = std::min(2.0 * stepLen, 1.0);
-      for (int b = 0; b <= opt.maxBacktracks && r.evaluations < opt.maxEvaluations; ++b, t *= 0.5) {
+      for (int b = 0; b < steps; ++b, t *= 0.5) {
+        ts[b] = t;
         for (std::size_t j = 0; j < n; ++j) cand[j] = w[j] - t * D[j] / gmax;
-        cand = projectToSimplex(cand);
-        const double ec = evalOne(objective, cand);
-        ++r.evaluations;
-        if (ec < e) {
-          stepLen = t;
-          improved = true;
-          if (ec <= bestProbeE) {
-            e = ec;
-            w = cand;
-            probeWins = false;
-          }
-          break;
+        batch[b] = projectToSimplex(cand);
+      }
+      be.resize(batch.size());
+      objective(batch, be);
+      r.evaluations += steps;
+      for (int b = 0; b < steps; ++b) {
+        if (!(be[b] < e)) continue;
+        stepLen = ts[b];
+        improved = true;
+        if (be[b] <= bestProbeE) {
+          e = be[b];
+          w = batch[b];
+          probeWins = false;
         }
+        break;
       }
     }
     if (probeWins && bestProbeE < e) {  // a probe point beat the line search: free information, take it

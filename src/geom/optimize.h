@@ -70,7 +70,8 @@ OptimizeResult paperGradientDescent(const Objective& objective, std::vector<doub
 //  2. Each iteration, at the current w with probe size h: the directional differences towards every vertex,
 //     D_i = (E(w + h (e_i - w)) - E(w)) / h (these points stay on the simplex; N evaluations, one batch), give the
 //     tangent gradient g = D - mean(D) (exact for a linear E). A backtracking line search along -g, each trial
-//     projected onto the simplex, starts at the last accepted step times 2 and halves up to `maxBacktracks` times.
+//     projected onto the simplex, starts at the last accepted step times 2 and halves up to `maxBacktracks` times
+//     (all its trials in one batch; the longest step that lowers E wins, as in a sequential search).
 //  3. No decrease: a pattern poll moves weight min(h, w_j) from model j to model i for the ordered pairs i != j, most
 //     promising first (g_i - g_j ascending), N (N - 1) evaluations at most (in batches of up to 2 N); the first
 //     improving move is repeated with doubling size while it improves. A staircase-shaped E can hide a descent
