@@ -212,7 +212,7 @@ void runLeaveOneOut(const std::string& method, bool paperSize) {
       least = std::min(least, row.rendered);
       right += row.facingRight ? 1 : 0;
     }
-    std::printf("[ figures  ]   facing right %d/%zu (goal %d), IoU min %.4f (floor %.2f, goal %.2f), mean %.4f (floor "
+    std::printf("[ figures  ]   facing right %d/%zu (goal %d), IoU min %.4f (floor %.3f, goal %.2f), mean %.4f (floor "
                 "%.2f, goal %.2f)\n",
                 right, rows.size(), kGoalFacing, least, kFloorEach, kGoalEach, mean, kFloorMean, kGoalMean);
     EXPECT_GE(least, kFloorEach);
