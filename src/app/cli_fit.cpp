@@ -71,9 +71,9 @@ const char* const k_fitUsage =
     "\n"
     "Prints {\"method\",\"weights\":{NAME:w},\"fitted\":[NAME],\"iterations\",\"evaluations\",\"error\":[E per\n"
     "iteration, E(w0) first],\"iou\",\"seconds\",\"head_right\",\"facing\":{\"left\":E,\"right\":E},\"tilt_degrees\",\n"
-    "\"placement\":{\"tail\":[x,y],\"length\",\"height_scale\"},\"evaluator\",\"size\":[W,H],\"total_seconds\"} on stdout (seconds:\n"
-    "the fit; facing: the final E of each facing fitted; tilt_degrees: the fitted axis tilt, positive = snout lower;\n"
-    "placement: in the mask's photo pixels).\n";
+    "\"placement\":{\"tail\":[x,y],\"length\",\"height_scale\"},\"evaluator\",\"size\":[W,H],\"total_seconds\"}\n"
+    "on stdout (seconds: the fit; facing: the final E of each facing fitted; tilt_degrees: the fitted axis tilt,\n"
+    "positive = snout lower; placement: in the mask's photo pixels).\n";
 
 namespace {
 

@@ -10,9 +10,10 @@
 // and over the 7: the re-rendered IoU's floor and mean (kFloor* below; the goals are printed next to them).
 // The facings --head auto finds are printed, not asserted: with this database two or three of the seven are fitted
 // better mirrored (yellow_gourami_01 is deepest at its tail, dolphinfish resembles it turned round, coraltrout is
-// nearly a tie), so a floor would only record today's count. One test per method and size, each process building the data at most once (cached in the
-// build folder, keyed by the fishmodel executable, so the other test processes reuse it). Label "heavy": 20 to 60 s
-// each in a Release build; tools/sanitize.sh skips the label.
+// nearly a tie), so a floor would only record today's count. One test per method and size, each process building
+// the data at most once (cached in the build folder, keyed by the fishmodel executable, so the other test processes
+// reuse it). Label "heavy": 2 to 3 minutes each in a Release build on the shared 2-core machine; tools/sanitize.sh
+// skips the label.
 #include <gtest/gtest.h>
 
 #include <sys/stat.h>

@@ -377,7 +377,8 @@ TEST(BodyOutlineTest, MomentsAndMomentPlacement) {
   for (int i = 0; i < 720; ++i) {
     const double a = i * 2.0 * 3.14159265358979 / 720;
     const glm::dvec2 q(60.0 * std::cos(a), 20.0 * std::sin(a));
-    ell.push_back(glm::dvec2(100, 80) + glm::dvec2(q.x * std::cos(t) - q.y * std::sin(t), q.x * std::sin(t) + q.y * std::cos(t)));
+    ell.push_back(glm::dvec2(100, 80) +
+                  glm::dvec2(q.x * std::cos(t) - q.y * std::sin(t), q.x * std::sin(t) + q.y * std::cos(t)));
   }
   const ShapeMoments e = polygonMoments(ell);
   EXPECT_NEAR(e.axisDegrees(), -20.0, 1e-6);

@@ -25,6 +25,7 @@
 #include <cstring>
 #include <filesystem>
 #include <memory>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -165,19 +166,20 @@ int main(int argc, char** argv) {
       if (f.name == "giraffe_cichlid_01") continue;
       big.push_back({f.name, f.canonical});
       for (test::NamedModel& v : test::looVariants(f.name, f.canonical, /*heightScales=*/true)) big.push_back(v);
-      // More of them: stronger tapers and arches, and flipped tapers.
+      // More of them: stronger tapers and arches, and flipped variants.
       const double pi = std::numbers::pi;
       big.push_back({f.name + "_taper_tail2", test::scaleHeights(f.canonical, [](double x) { return 0.6 + 0.8 * x; })});
       big.push_back({f.name + "_taper_head2", test::scaleHeights(f.canonical, [](double x) { return 1.4 - 0.8 * x; })});
-      big.push_back({f.name + "_arch2", test::raiseCentre(f.canonical, [pi](double x) { return 0.06 * std::sin(pi * x); })});
-      big.push_back({f.name + "_sag2", test::raiseCentre(f.canonical, [pi](double x) { return -0.06 * std::sin(pi * x); })});
+      auto bow = [pi](double a) { return [pi, a](double x) { return a * std::sin(pi * x); }; };
+      big.push_back({f.name + "_arch2", test::raiseCentre(f.canonical, bow(0.06))});
+      big.push_back({f.name + "_sag2", test::raiseCentre(f.canonical, bow(-0.06))});
       const CanonicalModel flipped = test::flipVertically(f.canonical);
       big.push_back({f.name + "_flip_taper_tail",
                      test::scaleHeights(flipped, [](double x) { return 0.75 + 0.5 * x; })});
       big.push_back({f.name + "_flip_taper_head",
                      test::scaleHeights(flipped, [](double x) { return 1.25 - 0.5 * x; })});
-      big.push_back({f.name + "_flip_arch", test::raiseCentre(flipped, [pi](double x) { return 0.03 * std::sin(pi * x); })});
-      big.push_back({f.name + "_flip_sag", test::raiseCentre(flipped, [pi](double x) { return -0.03 * std::sin(pi * x); })});
+      big.push_back({f.name + "_flip_arch", test::raiseCentre(flipped, bow(0.03))});
+      big.push_back({f.name + "_flip_sag", test::raiseCentre(flipped, bow(-0.03))});
       big.push_back({f.name + "_flip_deep", test::scaleHeights(flipped, [](double) { return 1.15; })});
     }
     big.resize(std::min<std::size_t>(big.size(), 100));

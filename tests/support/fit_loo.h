@@ -125,7 +125,8 @@ struct NamedModel {
   CanonicalModel model;
 };
 
-inline std::vector<NamedModel> looVariants(const std::string& name, const CanonicalModel& c, bool heightScales = false) {
+inline std::vector<NamedModel> looVariants(const std::string& name, const CanonicalModel& c,
+                                           bool heightScales = false) {
   const double pi = std::numbers::pi;
   std::vector<NamedModel> v;
   v.push_back({name + "_taper_tail", scaleHeights(c, [](double x) { return 0.75 + 0.5 * x; })});
