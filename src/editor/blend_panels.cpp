@@ -277,6 +277,9 @@ std::string BlendStage::fitBlocker(EditorApp& app) {
   for (const io::ModelEntry& e : m_catalog.entries()) usable += e.broken ? 0 : 1;
   if (usable == 0) return "The database is empty: add models first (Add current model).";
   if (usable < 2) return "The database has one model: fitting blend weights needs at least 2.";
+  std::size_t ticked = 0;
+  for (const io::ModelEntry& e : m_catalog.entries()) ticked += !e.broken && m_weights.chosen(e.name) ? 1 : 0;
+  if (ticked == 1) return "One model is ticked: tick at least 2 to fit among them, or none to fit among all.";
   return {};
 }
 
@@ -299,12 +302,15 @@ bool BlendStage::startFit(EditorApp& app) {
     req.target = fitTarget(app.document().project(), s.size);
     req.masksRevision = app.document().masksRevision();
     req.photoSize = {body.width, body.height};
+    // The ticked models (all when none is ticked), the document's facing.
     for (const io::ModelEntry& e : m_catalog.entries()) {
       if (e.broken) continue;
+      if (m_weights.chosen(e.name)) req.options.chosen.push_back(req.names.size());
       req.names.push_back(e.name);
       req.models.push_back(m_catalog.canonical(e));
     }
-    req.options.method = std::string(s.paper ? gl::kPaperMethod : gl::kSimplexMethod);
+    req.options.facing = fitFacing(app.document().model(), app.document().modelParams());
+    req.options.method = s.paper ? FitMethod::Paper : FitMethod::Simplex;
     req.options.eps = s.eps;
     req.options.step = s.step;
     req.options.iterations = s.paper ? s.iterations : (s.simplexIterations > 0 ? s.simplexIterations : -1);
@@ -622,6 +628,8 @@ void FitPanel::drawContent(EditorApp& app) {
   ImGui::Text("IoU %.4f, %d iterations%s, %lld evaluations, %.2f s", out->result.iou, out->result.iterations,
               out->result.cancelled ? " (cancelled)" : "", static_cast<long long>(out->result.evaluations),
               out->result.seconds);
+  ImGui::TextDisabled("facing %s, tilt %.1f deg, height x %.3f", out->result.headRight ? "right" : "left",
+                      out->result.placement.tiltDegrees, out->result.placement.heightScale);
   for (std::size_t i = 0; i < out->names.size(); ++i) {
     if (i % 3 != 0) ImGui::SameLine();
     ImGui::TextDisabled("%s %.3f", out->names[i].c_str(), out->result.weights[i]);

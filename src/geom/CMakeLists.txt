@@ -16,8 +16,10 @@ add_library(fish_geom STATIC
   eye_mesh.cpp
   texture_fill.cpp
   section_edit.cpp
+  moments.cpp
   blend.cpp
-  optimize.cpp)
+  optimize.cpp
+  fit.cpp)
 target_include_directories(fish_geom PUBLIC ${PROJECT_SOURCE_DIR}/src)
 # OpenMesh stays inside geom's .cpp files and the private om_mesh.h (no public header includes it). Its headers are included as SYSTEM so its known
 # -Wmaybe-uninitialized warnings (third-party) do not drown ours.
