@@ -36,8 +36,8 @@ namespace fs = std::filesystem;
 
 const char* const k_fitUsage =
     "usage: fishmodel fit --db DIR --target MASK.png -o OUT.glb [--method paper|simplex] [--head left|right|auto]\n"
-    "                     [--models A,B,...] [--top-k K] [--eps E] [--step T] [--iterations N] [--size WxH]\n"
-    "                     [--weights START.json] [--no-tilt] [--evaluator gpu|cpu]\n"
+    "                     [--caudal CAUDAL_MASK.png] [--models A,B,...] [--top-k K] [--eps E] [--step T]\n"
+    "                     [--iterations N] [--size WxH] [--weights START.json] [--no-tilt] [--evaluator gpu|cpu]\n"
     "\n"
     "Fits blend weights of the database models, and where the blend sits, so that the blended body's side-view\n"
     "silhouette matches a body mask (Tamiya & Dobashi): E = XOR pixel count of the rendered silhouette against the\n"
@@ -52,7 +52,10 @@ const char* const k_fitUsage =
     "  --method M         simplex (default): weights on the simplex, directional differences, line search,\n"
     "                     coarse-to-fine probe, alternating with the placement; paper: the paper's central\n"
     "                     differences + fixed-step gradient descent (along the simplex), then the placement\n"
-    "  --head H           which way the fish faces: left, right, or auto (default): both fitted, the lower E kept\n"
+    "  --head H           which way the fish faces: left, right, or auto (default): the end away from the caudal\n"
+    "                     fin (--caudal, or segment's caudal_mask.png beside a target named body_mask.png); without\n"
+    "                     one, both facings fitted and the lower E kept\n"
+    "  --caudal MASK.png  the caudal fin's mask in the target's frame (segment's caudal_mask.png): tells the facing\n"
     "  --models A,B,...   fit among these database models only (at least 2, each in the database; default all)\n"
     "  --top-k K          with more than K models, fit the K best alone (E of each after alignment); 2..1000,\n"
     "                     default 12\n"
@@ -70,9 +73,11 @@ const char* const k_fitUsage =
     "  --db DIR           the database (see fishmodel db --help)\n"
     "\n"
     "Prints {\"method\",\"weights\":{NAME:w},\"fitted\":[NAME],\"iterations\",\"evaluations\",\"error\":[E per\n"
-    "iteration, E(w0) first],\"iou\",\"seconds\",\"head_right\",\"facing\":{\"left\":E,\"right\":E},\"tilt_degrees\",\n"
-    "\"placement\":{\"tail\":[x,y],\"length\",\"height_scale\"},\"evaluator\",\"size\":[W,H],\"total_seconds\"}\n"
-    "on stdout (seconds: the fit; facing: the final E of each facing fitted; tilt_degrees: the fitted axis tilt,\n"
+    "iteration, E(w0) first],\"iou\",\"seconds\",\"head_right\",\"facing\":{\"left\":E,\"right\":E},\n"
+    "\"facing_source\",[\"caudal_mask\"],\"tilt_degrees\",\"placement\":{\"tail\":[x,y],\"length\",\"height_scale\"},\n"
+    "\"evaluator\",\"size\":[W,H],\"total_seconds\"} on stdout (seconds: the fit; facing: the final E of each facing\n"
+    "fitted; facing_source: head (--head), caudal (the caudal mask, named in caudal_mask) or error (both facings\n"
+    "fitted, the lower E kept); tilt_degrees: the fitted axis tilt, "
     "positive = snout lower; placement: in the mask's photo pixels).\n";
 
 namespace {
@@ -92,6 +97,7 @@ struct FitArgs {
   BlendFitOptions options;
   std::optional<glm::ivec2> size;
   std::vector<std::string> models;  // --models
+  fs::path caudal;                  // --caudal
   bool cpu = false;                 // --evaluator cpu
 };
 
@@ -139,6 +145,8 @@ FitArgs parseFit(std::span<const std::string_view> args) {
       const std::optional<Facing> facing = parseFacing(h);
       if (!facing) usage("--head must be left, right or auto, got '" + std::string(h) + "'");
       a.options.facing = *facing;
+    } else if (arg == "--caudal") {
+      a.caudal = fs::path(std::string(value()));
     } else if (arg == "--models") {
       a.models = parseModelList(value());
     } else if (arg == "--top-k") {
@@ -174,6 +182,9 @@ FitArgs parseFit(std::span<const std::string_view> args) {
   if (a.target.empty()) usage("missing --target MASK.png");
   if (a.out.empty()) usage("missing -o OUT.glb");
   if (a.db.empty()) a.db = io::defaultDatabasePath();
+  if (!a.caudal.empty() && a.options.facing != Facing::Auto)
+    usage("--caudal tells the facing, and so does --head " + std::string(facingName(a.options.facing)) +
+          ": give one of them");
   return a;
 }
 
@@ -212,7 +223,7 @@ int runFit(std::span<const std::string_view> args) {
     }
   const auto t0 = std::chrono::steady_clock::now();
   FitArgs a = parseFit(args);
-  checkOutputFile(a.out, {a.target, a.weights});
+  checkOutputFile(a.out, {a.target, a.weights, a.caudal});
 
   // Inputs before any GL work, so bad ones fail fast.
   const Mask original = seg::loadMask(a.target);
@@ -225,6 +236,41 @@ int runFit(std::span<const std::string_view> args) {
   if (target.area() == 0 || target.area() == target.data.size())
     throw Error(ExitCode::DataErr, io::displayPath(a.target) + ": target mask is " +
                                        (target.area() == 0 ? "empty" : "all inside") + " after resampling to --size");
+
+  // The facing: --head, else the caudal fin's mask (--caudal, or segment's caudal_mask.png beside its
+  // body_mask.png), else both fitted and the lower E kept.
+  std::string facingSource = a.options.facing == Facing::Auto ? "error" : "head";
+  fs::path caudalUsed;
+  if (a.options.facing == Facing::Auto) {
+    if (!a.caudal.empty()) {
+      const Mask caudal = seg::loadMask(a.caudal);
+      if (caudal.width != original.width || caudal.height != original.height)
+        throw Error(ExitCode::DataErr, io::displayPath(a.caudal) + ": caudal mask is " + std::to_string(caudal.width) +
+                                           "x" + std::to_string(caudal.height) + " but the target is " +
+                                           std::to_string(original.width) + "x" + std::to_string(original.height));
+      const std::optional<Facing> f = facingFromCaudal(original, caudal);
+      if (!f)
+        throw Error(ExitCode::DataErr, io::displayPath(a.caudal) +
+                                           ": caudal mask is empty or centred on the body (it shows no facing)");
+      a.options.facing = *f;
+      caudalUsed = a.caudal;
+    } else if (a.target.filename() == "body_mask.png") {
+      const fs::path beside = a.target.parent_path() / "caudal_mask.png";
+      std::error_code ec;
+      if (fs::is_regular_file(beside, ec)) {
+        try {
+          const std::optional<Facing> f = facingFromCaudal(original, seg::loadMask(beside));
+          if (f) {
+            a.options.facing = *f;
+            caudalUsed = beside;
+          }
+        } catch (const Error&) {
+          // Not usable (unreadable, not a mask): the facing is fitted instead, as without one.
+        }
+      }
+    }
+    if (!caudalUsed.empty()) facingSource = "caudal";
+  }
 
   io::ModelDatabase db(a.db, /*create=*/false);
   for (const io::ModelEntry& e : db.list())
@@ -281,7 +327,7 @@ int runFit(std::span<const std::string_view> args) {
   const nlohmann::json placement = {{"tail", {r.placement.tail.x - 0.5, r.placement.tail.y - 0.5}},
                                     {"length", r.placement.length},
                                     {"height_scale", r.placement.heightScale}};
-  const nlohmann::json out = {{"method", fitMethodName(r.method)},
+  nlohmann::json out = {{"method", fitMethodName(r.method)},
                               {"weights", weights},
                               {"fitted", fitted},
                               {"iterations", r.iterations},
@@ -291,11 +337,13 @@ int runFit(std::span<const std::string_view> args) {
                               {"seconds", r.seconds},
                               {"head_right", r.headRight},
                               {"facing", facing},
+                              {"facing_source", facingSource},
                               {"tilt_degrees", r.placement.tiltDegrees},
                               {"placement", placement},
                               {"evaluator", a.cpu ? "cpu" : "gpu"},
                               {"size", {target.width, target.height}},
                               {"total_seconds", since(t0)}};
+  if (!caudalUsed.empty()) out["caudal_mask"] = io::displayPath(caudalUsed);
   printJson(out);
   return 0;
 }

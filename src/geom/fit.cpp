@@ -13,7 +13,10 @@
 #include <string>
 #include <utility>
 
+#include <glm/geometric.hpp>
+
 #include "error.h"
+#include "moments.h"
 
 namespace fish {
 
@@ -59,6 +62,18 @@ std::optional<Facing> parseFacing(std::string_view name) {
   if (name == "left") return Facing::Left;
   if (name == "right") return Facing::Right;
   return std::nullopt;
+}
+
+std::optional<Facing> facingFromCaudal(const Mask& body, const Mask& caudal) {
+  if (body.width != caudal.width || body.height != caudal.height) return std::nullopt;
+  const ShapeMoments b = maskMoments(body), c = maskMoments(caudal);
+  if (!(b.area > 0.0) || !(c.area > 0.0)) return std::nullopt;
+  double deg = b.axisDegrees();
+  if (b.elongation() < 1.5 || std::abs(deg) > 20.0) deg = 0.0;  // the builder's kMinAnisotropy, kMaxAutoTiltDegrees
+  const double t = deg * std::numbers::pi / 180.0;
+  const double along = glm::dot(c.centroid - b.centroid, glm::dvec2(std::cos(t), std::sin(t)));
+  if (!(std::abs(along) > 1e-9)) return std::nullopt;
+  return along < 0.0 ? Facing::Right : Facing::Left;
 }
 
 namespace {

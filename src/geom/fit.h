@@ -84,6 +84,13 @@ std::optional<FitMethod> parseFitMethod(std::string_view name);  // nullopt for 
 enum class Facing { Auto, Left, Right };
 std::string_view facingName(Facing facing);                    // "auto", "left", "right"
 std::optional<Facing> parseFacing(std::string_view name);
+// The facing a caudal fin shows, by the builder's rule (computeBodyAxis): the head is the end of the body's principal
+// axis (horizontal when the body is nearly round or tilted beyond 20 degrees) away from the caudal fin's centroid.
+// Both masks in one frame (a photo's segmentation). nullopt when the sizes differ, either mask is empty, or the
+// caudal centroid lies on the body's centroid along the axis. This is what the fit is told when the user has
+// segmented the caudal fin: a body silhouette alone does not show which end is the head (E of the two facings
+// differs by little, and the wrong one is lower for some fish).
+std::optional<Facing> facingFromCaudal(const Mask& body, const Mask& caudal);
 
 inline constexpr int kDefaultTopK = 12;
 inline constexpr int kMaxTopK = 1000;

@@ -269,6 +269,87 @@ TEST_F(FitCliTest, FacingModelsAndTopK) {
   EXPECT_EQ(outside, 0.0);
 }
 
+// The facing from the caudal fin's mask: --caudal, or segment's caudal_mask.png beside a body_mask.png target. The
+// head is the end away from it, whatever E says (a caudal mask on the snout's side makes the fit face left, which
+// E alone would never choose here); only that facing is fitted. A caudal mask of another size beside the target is
+// not used (both facings fitted, as without one).
+TEST_F(FitCliTest, FacingFromTheCaudalMask) {
+  const fs::path db = makeDb("db3f", {"a", "b", "c"});
+  const fs::path out = s_dir / "f.glb";
+  auto blob = [](int x0, int x1, int w = 341, int h = 213) {
+    Mask m(w, h);
+    for (int y = 80; y < 130; ++y)
+      for (int x = x0; x < x1; ++x) m.set(x, y, true);
+    return m;
+  };
+  writeMask(s_dir / "caudal_tail.png", blob(5, 30));     // beyond the target's tail (it faces right)
+  writeMask(s_dir / "caudal_snout.png", blob(312, 336));  // beyond its snout
+  const std::string base = "fit --db " + quote(db) + " -o " + quote(out);
+  const std::string target = " --target " + quote(s_dir / "target.png");
+
+  Result r = run(base + target + " --caudal " + quote(s_dir / "caudal_tail.png"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  nlohmann::json j = r.json();
+  EXPECT_TRUE(j["head_right"].get<bool>());
+  EXPECT_EQ(j["facing_source"], "caudal");
+  EXPECT_EQ(j["caudal_mask"], (s_dir / "caudal_tail.png").string());
+  EXPECT_TRUE(j["facing"].contains("right"));
+  EXPECT_FALSE(j["facing"].contains("left"));
+  const double rightE = j["facing"]["right"].get<double>();
+
+  r = run(base + target + " --caudal " + quote(s_dir / "caudal_snout.png"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  j = r.json();
+  EXPECT_FALSE(j["head_right"].get<bool>());
+  EXPECT_FALSE(j["facing"].contains("right"));
+  EXPECT_GT(j["facing"]["left"].get<double>(), rightE);  // E would have said right
+
+  // segment's layout: body_mask.png with caudal_mask.png beside it.
+  const fs::path seg = s_dir / "segmented";
+  fs::create_directories(seg);
+  fs::copy_file(s_dir / "target.png", seg / "body_mask.png", fs::copy_options::overwrite_existing);
+  writeMask(seg / "caudal_mask.png", blob(312, 336));
+  r = run(base + " --target " + quote(seg / "body_mask.png"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  j = r.json();
+  EXPECT_FALSE(j["head_right"].get<bool>());
+  EXPECT_EQ(j["facing_source"], "caudal");
+  EXPECT_EQ(j["caudal_mask"], (seg / "caudal_mask.png").string());
+  // --head wins over the file beside the target.
+  r = run(base + " --target " + quote(seg / "body_mask.png") + " --head right");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(r.json()["head_right"].get<bool>());
+  EXPECT_EQ(r.json()["facing_source"], "head");
+  EXPECT_FALSE(r.json().contains("caudal_mask"));
+  // One of another size beside it is not used: both facings fitted, the lower E (right) kept.
+  writeMask(seg / "caudal_mask.png", blob(5, 30, 340, 213));
+  r = run(base + " --target " + quote(seg / "body_mask.png"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  j = r.json();
+  EXPECT_EQ(j["facing_source"], "error");
+  EXPECT_TRUE(j["facing"].contains("left") && j["facing"].contains("right"));
+  EXPECT_TRUE(j["head_right"].get<bool>());
+
+  // Bad --caudal: with --head left|right 64, missing 66, another size or empty 65; nothing written.
+  writeMask(s_dir / "caudal_small.png", blob(5, 30, 200, 213));
+  writeMask(s_dir / "caudal_empty.png", Mask(341, 213));
+  const fs::path none = s_dir / "f_none.glb";
+  const std::string b2 = "fit --db " + quote(db) + " -o " + quote(none) + target;
+  const std::vector<std::pair<std::string, int>> bad = {
+      {b2 + " --caudal " + quote(s_dir / "caudal_tail.png") + " --head left", 64},
+      {b2 + " --caudal", 64},
+      {b2 + " --caudal " + quote(s_dir / "no_such.png"), 66},
+      {b2 + " --caudal " + quote(s_dir / "caudal_small.png"), 65},
+      {b2 + " --caudal " + quote(s_dir / "caudal_empty.png"), 65},
+  };
+  for (const auto& [args, code] : bad) {
+    r = run(args);
+    EXPECT_EQ(r.status, code) << args << ": " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), code == 64 ? 2 : 1) << r.err;  // + the --help hint
+    EXPECT_FALSE(fs::exists(none)) << args;
+  }
+}
+
 // --iterations 0: the weights stay uniform, only the placement is fitted (its steps are the iterations reported).
 TEST_F(FitCliTest, IterationsZeroIsTheUniformBaseline) {
   const fs::path db = makeDb("db3b", {"a", "b", "c"});

@@ -8,9 +8,10 @@
 //     rasteriser may break ties on edges differently), both aligned the same way with the chosen facing (the
 //     weights held, iterations 0, fitted in-process with the CPU objective);
 // and over the 7: the re-rendered IoU's floor and mean (kFloor* below; the goals are printed next to them).
-// The facings --head auto finds are printed, not asserted: with this database two or three of the seven are fitted
-// better mirrored (yellow_gourami_01 is deepest at its tail, dolphinfish resembles it turned round, coraltrout is
-// nearly a tie), so a floor would only record today's count. One test per method and size, each process building
+// The facing --head auto takes is asserted for every target: it comes from segment's caudal_mask.png beside the
+// target's body_mask.png (the end away from the caudal fin, the builder's rule). By E alone two or three of the
+// seven would be fitted mirrored (their E is lower turned round: yellow_gourami_01 is deepest at its tail,
+// dolphinfish resembles it turned round, coraltrout is nearly a tie); FitCliTest covers that fallback. One test per method and size, each process building
 // the data at most once (cached in the build folder, keyed by the fishmodel executable, so the other test processes
 // reuse it). Label "heavy": 2 to 3 minutes each in a Release build on the shared 2-core machine; tools/sanitize.sh
 // skips the label.
@@ -169,8 +170,11 @@ void runLeaveOneOut(const std::string& method, bool paperSize) {
       row.fish = d.names[t];
       const bool headRight = j["head_right"].get<bool>();
       row.facingRight = headRight == test::looHeadRight(d.names[t]);
-      row.left = j["facing"]["left"].get<double>();
-      row.right = j["facing"]["right"].get<double>();
+      EXPECT_TRUE(row.facingRight) << "fitted facing the wrong way";
+      EXPECT_EQ(j["facing_source"], "caudal");
+      EXPECT_EQ(j["caudal_mask"], (d.mask(t).parent_path() / "caudal_mask.png").string());
+      row.left = j["facing"].value("left", std::nan(""));
+      row.right = j["facing"].value("right", std::nan(""));
       row.reported = j["iou"].get<double>();
       std::vector<std::string> render = {"render", out.string(), "--silhouette", "--body-only", "-o", png.string()};
       render.insert(render.end(), sizeArgs.begin(), sizeArgs.end());
@@ -213,6 +217,7 @@ void runLeaveOneOut(const std::string& method, bool paperSize) {
       least = std::min(least, row.rendered);
       right += row.facingRight ? 1 : 0;
     }
+    EXPECT_EQ(right, static_cast<int>(rows.size()));
     std::printf("[ figures  ]   facing right %d/%zu (goal %d), IoU min %.4f (floor %.3f, goal %.2f), mean %.4f (floor "
                 "%.2f, goal %.2f)\n",
                 right, rows.size(), kGoalFacing, least, kFloorEach, kGoalEach, mean, kFloorMean, kGoalMean);

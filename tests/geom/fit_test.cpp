@@ -180,6 +180,34 @@ TEST(FitTest, FacingAutoLeftRight) {
   }
 }
 
+// The facing from a caudal mask: the end of the body's principal axis away from the caudal centroid, along a
+// tilted body too (its axis, not the photo's x); nothing when the sizes differ, a mask is empty, or the caudal sits
+// on the body's centroid along the axis.
+TEST(FitTest, FacingFromCaudal) {
+  auto ellipse = [](double cx, double cy, double a, double b, double deg, int w = 300, int h = 200) {
+    Mask m(w, h);
+    const double t = deg * 3.14159265358979 / 180.0, c = std::cos(t), s = std::sin(t);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        const double dx = x + 0.5 - cx, dy = y + 0.5 - cy, u = c * dx + s * dy, v = -s * dx + c * dy;
+        m.set(x, y, u * u / (a * a) + v * v / (b * b) <= 1.0);
+      }
+    return m;
+  };
+  const Mask body = ellipse(150, 100, 100, 40, 0);
+  EXPECT_EQ(facingFromCaudal(body, ellipse(35, 100, 15, 20, 0)), Facing::Right);
+  EXPECT_EQ(facingFromCaudal(body, ellipse(265, 100, 15, 20, 0)), Facing::Left);
+  // A body tilted 15 degrees (y down: its right end lower) with the caudal at its upper-left end; and one whose
+  // caudal lies right of the centroid in x but behind it along the axis' normal only: the axis decides.
+  const Mask tilted = ellipse(150, 100, 100, 35, 15);
+  EXPECT_EQ(facingFromCaudal(tilted, ellipse(45, 72, 12, 12, 0)), Facing::Right);
+  EXPECT_EQ(facingFromCaudal(tilted, ellipse(255, 128, 12, 12, 0)), Facing::Left);
+  EXPECT_EQ(facingFromCaudal(body, Mask(300, 200)), std::nullopt);
+  EXPECT_EQ(facingFromCaudal(Mask(300, 200), ellipse(35, 100, 15, 20, 0)), std::nullopt);
+  EXPECT_EQ(facingFromCaudal(body, ellipse(35, 100, 15, 20, 0, 301, 200)), std::nullopt);
+  EXPECT_EQ(facingFromCaudal(body, ellipse(150, 20, 10, 10, 0)), std::nullopt);  // above the centroid: no end
+}
+
 // Chosen models: the others keep weight 0. Top-K: only K fitted, the K best alone (aligned); a start weight's model
 // is always among them.
 TEST(FitTest, ChosenModelsAndTopK) {
