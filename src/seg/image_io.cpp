@@ -357,6 +357,9 @@ cv::Mat decodeChecked(std::span<const std::uint8_t> bytes, const std::string& wh
     // it for some flags only, and the size it decodes must be the stored size checked above.
     m = cv::imdecode(buf, flags | cv::IMREAD_IGNORE_ORIENTATION);
   } catch (const cv::Exception& e) {
+    // The system refused the memory (the image itself was within the limits, checked on its header above).
+    if (e.code == cv::Error::StsNoMem)
+      throw Error(ExitCode::OsErr, what + ": out of memory while decoding the " + h.format + " image");
     dataError(what, std::string("cannot decode ") + h.format + " image (" + e.err + ")");
   }
   if (m.empty()) dataError(what, "cannot decode " + h.format + " image (truncated or corrupt)");
@@ -427,6 +430,8 @@ namespace {
 std::ifstream openRegular(const fs::path& path, std::uint64_t maxBytes, std::uint64_t& size) {
   std::error_code ec;
   const auto st = fs::status(path, ec);
+  if (ec && ec != std::errc::no_such_file_or_directory)
+    throw Error(ExitCode::NoInput, describe(path) + ": cannot read: " + ec.message());  // a link loop, EACCES
   if (ec || !fs::exists(st)) throw Error(ExitCode::NoInput, describe(path) + ": no such file");
   if (!fs::is_regular_file(st)) throw Error(ExitCode::NoInput, describe(path) + ": not a regular file");
   std::ifstream in(path, std::ios::binary);

@@ -801,9 +801,9 @@ void reliabilityCases(std::vector<Case>& c) {
   c.push_back({"EditUnderUnreadableFolder", 66, "cannot read: Permission denied", {"edit", "@sealed/photo.png"},
                steps({files({{"sealed/photo.png", samplePhoto()}}), openToAll, chmodAt("sealed", fs::perms::none)}),
                {}, true});
-  c.push_back({"SegmentPhotoSymlinkLoop", 66, "photo.png", segmentArgs("@photo.png"),
+  c.push_back({"SegmentPhotoSymlinkLoop", 66, "photo.png: cannot read: Too many levels of symbolic links", segmentArgs("@photo.png"),
                steps({files({{"s.png", sampleScribble()}}), loopAt("photo.png")})});
-  c.push_back({"SegmentScribbleSymlinkLoop", 66, "s.png", segmentArgs("@photo.png"),
+  c.push_back({"SegmentScribbleSymlinkLoop", 66, "s.png: cannot read: Too many levels of symbolic links", segmentArgs("@photo.png"),
                steps({files({{"photo.png", samplePhoto()}}), loopAt("s.png")})});
   c.push_back({"RenderModelSymlinkLoop", 66, "Too many levels of symbolic links", {"render", "@m.glb", "-o", "@out.png"},
                loopAt("m.glb")});
@@ -819,7 +819,7 @@ void reliabilityCases(std::vector<Case>& c) {
   c.push_back({"DbListUnderUnreadableFolder", 66, "Permission denied", {"db", "list", "--db", "@sealed/db"},
                steps({files({{"sealed/db/a.glb", builtGlb()}}), openToAll, chmodAt("sealed", fs::perms::none)}), {},
                true});
-  c.push_back({"FitTargetSymlinkLoop", 66, "target.png", fitArgs("@out.glb"), dbAnd({}, {loopAt("target.png")})});
+  c.push_back({"FitTargetSymlinkLoop", 66, "target.png: cannot read: Too many levels of symbolic links", fitArgs("@out.glb"), dbAnd({}, {loopAt("target.png")})});
   c.push_back({"FitDatabaseSymlinkLoop", 66, "Too many levels of symbolic links", fitArgs("@out.glb"),
                steps({files({{"target.png", goodTarget()}}), loopAt("db")})});
   c.push_back({"FitWeightsSymlinkLoop", 66, "w.json", fitArgs("@out.glb", {"--weights", "@w.json"}),

@@ -320,8 +320,7 @@ TEST_F(PartialFailure, OutOfMemoryIsExit71) {
   const auto before = hashes(out);
   // Limits from just above the start-up need to where the whole run fits: each run either succeeds or fails with
   // one plain line, never a signal or "internal error"; at least one runs out of memory (or of thread stacks)
-  // inside the work and exits 71. (A run that fails already while decoding the photo is reported by the image
-  // decoder, exit 65 "cannot decode ... (Failed to allocate ...)": that mapping belongs to seg/image_io.)
+  // inside the work (or while decoding the photo) and exits 71.
   int outOfMemory = 0;
   for (rlim_t margin = 64; margin <= 448; margin += 32) {
     SCOPED_TRACE("RLIMIT_AS " + std::to_string(hi + margin) + " MiB");
@@ -333,8 +332,7 @@ TEST_F(PartialFailure, OutOfMemoryIsExit71) {
         scratch, opt);
     EXPECT_EQ(r.signal, 0) << r.err;
     if (r.status == 0) break;  // enough memory: the rest would succeed too
-    EXPECT_TRUE(r.status == 71 || (r.status == 65 && r.err.find("Failed to allocate") != std::string::npos))
-        << r.status << ": " << r.err;
+    EXPECT_EQ(r.status, 71) << r.err;
     if (r.status == 71) {
       ++outOfMemory;
       EXPECT_TRUE(r.err.find("out of memory") != std::string::npos ||
