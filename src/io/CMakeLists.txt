@@ -21,5 +21,5 @@ target_link_libraries(fish_io PUBLIC fish_geom PRIVATE fish_seg nlohmann_json::n
 # why we do not link Debian's libtinygltf.so). The same configuration for every source that includes tiny_gltf.h:
 # no stb_image (images are decoded by fish_seg after header checks), no external images, no filesystem access.
 target_include_directories(fish_io SYSTEM PRIVATE $<TARGET_PROPERTY:TinyGLTF::TinyGLTF,INTERFACE_INCLUDE_DIRECTORIES>)
-target_compile_definitions(fish_io PRIVATE TINYGLTF_NO_STB_IMAGE TINYGLTF_NO_STB_IMAGE_WRITE
+target_compile_definitions(fish_io PRIVATE FISHMODEL_VERSION="${PROJECT_VERSION}" TINYGLTF_NO_STB_IMAGE TINYGLTF_NO_STB_IMAGE_WRITE
   TINYGLTF_NO_EXTERNAL_IMAGE TINYGLTF_NO_FS)

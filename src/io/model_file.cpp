@@ -1397,7 +1397,7 @@ std::vector<std::uint8_t> encodeModelGlb(const FishModel& model, const MeshData&
   }
   b.gltf.nodes.push_back(std::move(root));
   tinygltf::Scene scene;
-  scene.name = "fish";
+  scene.name = "fish scene";  // not the root node's name (three.js would rename the node "fish_1")
   scene.nodes = {static_cast<int>(b.gltf.nodes.size() - 1)};
   b.gltf.scenes.push_back(std::move(scene));
   b.gltf.defaultScene = 0;
@@ -1405,7 +1405,7 @@ std::vector<std::uint8_t> encodeModelGlb(const FishModel& model, const MeshData&
   while (!b.gltf.buffers.empty() && b.gltf.buffers[0].data.size() % 4 != 0) b.gltf.buffers[0].data.push_back(0);
 
   b.gltf.asset.version = "2.0";
-  b.gltf.asset.generator = "fishmodel";
+  b.gltf.asset.generator = "fishmodel " FISHMODEL_VERSION;
   tinygltf::Value::Object assetExtras;
   assetExtras.emplace("fishmodel", toValue(extras));
   b.gltf.asset.extras = tinygltf::Value(std::move(assetExtras));

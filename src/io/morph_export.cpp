@@ -70,14 +70,22 @@ std::vector<std::uint8_t> encodeMorphTargetsGlb(const std::vector<const Canonica
   const MeshData base = bodyMesh(baseModel);
   FromCanonicalOptions opt;
   opt.frame = blended.frame;
-  std::vector<std::vector<glm::vec3>> deltas;
+  auto unit = [](glm::vec3 n) {
+    const float len = glm::length(n);
+    return len > 0.0f ? n / len : glm::vec3(0.0f, 0.0f, 1.0f);
+  };
+  // Per target: POSITION and NORMAL deltas (unit target normal - unit base normal), so a viewer that morphs the
+  // shape also turns its shading (three.js, Blender and engines add the weighted normal deltas and renormalise).
+  std::vector<std::vector<glm::vec3>> deltas, normalDeltas;
   for (const CanonicalModel* m : models) {
     const MeshData t = bodyMesh(fromCanonical(*m, opt));
-    if (t.positions.size() != base.positions.size())
+    if (t.positions.size() != base.positions.size() || t.normals.size() != base.normals.size())
       throw Error(ExitCode::Software, "morph export: a target's vertex count differs from the base's");
-    std::vector<glm::vec3> d(t.positions.size());
+    std::vector<glm::vec3> d(t.positions.size()), dn(t.normals.size());
     for (std::size_t i = 0; i < d.size(); ++i) d[i] = t.positions[i] - base.positions[i];
+    for (std::size_t i = 0; i < dn.size(); ++i) dn[i] = unit(t.normals[i]) - unit(base.normals[i]);
     deltas.push_back(std::move(d));
+    normalDeltas.push_back(std::move(dn));
   }
 
   Builder b;
@@ -135,10 +143,7 @@ std::vector<std::uint8_t> encodeMorphTargetsGlb(const std::vector<const Canonica
   prim.material = material;
   prim.attributes["POSITION"] = b.vec3(base.positions, true);
   std::vector<glm::vec3> normals(base.normals.size());
-  for (std::size_t i = 0; i < normals.size(); ++i) {
-    const float len = glm::length(base.normals[i]);
-    normals[i] = len > 0.0f ? base.normals[i] / len : glm::vec3(0.0f, 0.0f, 1.0f);
-  }
+  for (std::size_t i = 0; i < normals.size(); ++i) normals[i] = unit(base.normals[i]);
   prim.attributes["NORMAL"] = b.vec3(normals, false);
   prim.attributes["TEXCOORD_0"] =
       b.accessor(b.view(uvs.data(), uvs.size() * sizeof(glm::vec2), TINYGLTF_TARGET_ARRAY_BUFFER),
@@ -146,7 +151,8 @@ std::vector<std::uint8_t> encodeMorphTargetsGlb(const std::vector<const Canonica
   prim.indices = b.accessor(b.view(base.indices.data(), base.indices.size() * sizeof(std::uint32_t),
                                    TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER),
                             TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR, base.indices.size());
-  for (const std::vector<glm::vec3>& d : deltas) prim.targets.push_back({{"POSITION", b.vec3(d, true)}});
+  for (std::size_t k = 0; k < deltas.size(); ++k)
+    prim.targets.push_back({{"POSITION", b.vec3(deltas[k], true)}, {"NORMAL", b.vec3(normalDeltas[k], false)}});
 
   tinygltf::Mesh mesh;
   mesh.name = "body";
@@ -180,13 +186,13 @@ std::vector<std::uint8_t> encodeMorphTargetsGlb(const std::vector<const Canonica
   root.translation = {-s * c.x, -s * c.y, -s * c.z};
   b.g.nodes.push_back(std::move(root));
   tinygltf::Scene scene;
-  scene.name = "fish";
+  scene.name = "fish scene";  // not the root node's name (three.js would rename the node "fish_1")
   scene.nodes = {1};
   b.g.scenes.push_back(std::move(scene));
   b.g.defaultScene = 0;
   while (b.g.buffers[0].data.size() % 4) b.g.buffers[0].data.push_back(0);
   b.g.asset.version = "2.0";
-  b.g.asset.generator = "fishmodel (morph targets)";
+  b.g.asset.generator = "fishmodel " FISHMODEL_VERSION " (morph targets)";
 
   tinygltf::TinyGLTF writer;
   std::ostringstream out(std::ios::binary);

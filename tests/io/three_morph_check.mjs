@@ -62,6 +62,38 @@ if (mesh) {
   const count = mesh.geometry.attributes.position.count;
   for (const [i, t] of targets.entries())
     if (t.count !== count) problems.push(`target ${i} has ${t.count} vertices, the base ${count}`);
+  // NORMAL per target: with target i at full weight, three.js shades with normalize(n + dn_i); those normals must
+  // fit the morphed shape (within 3 degrees on average of the normals computed from the morphed positions), as the
+  // base normals do not.
+  const ntargets = mesh.geometry.morphAttributes.normal ?? [];
+  if (ntargets.length !== names.length) problems.push(`${ntargets.length} NORMAL morph targets, expected ${names.length}`);
+  const base = mesh.geometry.attributes.position, baseN = mesh.geometry.attributes.normal;
+  const angle = (ax, ay, az, bx, by, bz) => {
+    const la = Math.hypot(ax, ay, az), lb = Math.hypot(bx, by, bz);
+    return Math.acos(Math.max(-1, Math.min(1, (ax * bx + ay * by + az * bz) / (la * lb)))) * 180 / Math.PI;
+  };
+  for (const [i, t] of targets.entries()) {
+    const dn = ntargets[i];
+    if (!dn || dn.count !== count) continue;
+    const morphed = mesh.geometry.clone();
+    for (const k of Object.keys(morphed.morphAttributes)) delete morphed.morphAttributes[k];
+    const pos = morphed.attributes.position;
+    for (let v = 0; v < count; ++v)
+      pos.setXYZ(v, base.getX(v) + t.getX(v), base.getY(v) + t.getY(v), base.getZ(v) + t.getZ(v));
+    morphed.computeVertexNormals();
+    const geo = morphed.attributes.normal;
+    let withDeltas = 0, baseOnly = 0;
+    for (let v = 0; v < count; ++v) {
+      withDeltas += angle(baseN.getX(v) + dn.getX(v), baseN.getY(v) + dn.getY(v), baseN.getZ(v) + dn.getZ(v),
+                          geo.getX(v), geo.getY(v), geo.getZ(v));
+      baseOnly += angle(baseN.getX(v), baseN.getY(v), baseN.getZ(v), geo.getX(v), geo.getY(v), geo.getZ(v));
+    }
+    withDeltas /= count;
+    baseOnly /= count;
+    console.log(`${file}: target ${names[i]}: mean normal error ${withDeltas.toFixed(2)} deg with its NORMAL deltas, ` +
+                `${baseOnly.toFixed(2)} deg with the base normals`);
+    if (!(withDeltas < 3)) problems.push(`target ${names[i]}: mean normal error ${withDeltas.toFixed(2)} deg`);
+  }
   const dict = mesh.morphTargetDictionary ?? {};
   names.forEach((n, i) => {
     if (dict[n] !== i) problems.push(`morphTargetDictionary[${n}] = ${dict[n]}, expected ${i}`);
