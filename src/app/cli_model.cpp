@@ -31,7 +31,7 @@ const char* const k_buildUsage =
     "usage: fishmodel build PHOTO --part NAME=SCRIBBLE.png [--part NAME=SCRIBBLE.png ...] -o MODEL.glb\n"
     "                       [--sections K] [--section-points M] [--spline-points N] [--fin-spline-points [KIND=]N]\n"
     "                       [--section-samples S] [--iterations N] [--depth-profile paper|natural]\n"
-    "                       [--fin-thickness PERCENT] [--no-eyes]\n"
+    "                       [--fin-thickness PERCENT] [--no-eyes] [--length METRES]\n"
     "\n"
     "Segments the parts as `fishmodel segment` does (same --part rules), then builds the 3D model: least-squares\n"
     "closed B-splines through the part outlines, K elliptical cross-sections along the body axis, a lofted body\n"
@@ -53,6 +53,8 @@ const char* const k_buildUsage =
     "                          1.5); it tapers to 0 at the free rim\n"
     "  --no-eyes               no eyes (by default a dark disc in the head region of the photo becomes an eye on\n"
     "                          both sides)\n"
+    "  --length METRES         the fish's length in the .glb's viewer frame (+Y up, snout towards +Z), tail to\n"
+    "                          snout, 0.001..100 (default 0.3)\n"
     "\n"
     "Prints {\"vertices\",\"triangles\",\"parts\":[names],\"spline_fit\":{\"mean\",\"max\",\n"
     "\"fins\":{NAME:{\"mean\",\"max\"}}},\"body\":{\"vertices\",\"triangles\"},\"eye\":{\"center\",\"radius\"}|null,\n"
@@ -144,6 +146,12 @@ BuildArgs parseBuild(std::span<const std::string_view> args) {
       a.params.depthProfile = *p;
     } else if (arg == "--no-eyes") {
       a.params.eyes = false;
+    } else if (arg == "--length") {
+      const std::string_view v = value();
+      const std::optional<double> len = parseDouble(v);
+      if (!len || !(*len >= 0.001 && *len <= 100.0))
+        usage("--length must be a number 0.001..100 (metres, tail to snout), got '" + std::string(v) + "'");
+      a.params.lengthMetres = *len;
     } else if (arg == "--fin-thickness") {
       const std::string_view v = value();
       const std::optional<double> t = parseDouble(v);

@@ -249,6 +249,11 @@ void ModelPanel::drawParams(EditorApp& app) {
     app.setModelParams(p, "Depth profile");
   }
   recordItem("Depth profile");
+  // The exported .glb's length (viewer frame: +Y up, snout towards +Z); the meshes and the photo frame are unchanged.
+  if (heldSlider("Length (m)", cur.lengthMetres, 0.01, 5.0, "%.3f", v)) {
+    p.lengthMetres = v;
+    app.setModelParams(p, "Export length");
+  }
   bool eyes = cur.eyes;
   if (ImGui::Checkbox("Eyes", &eyes)) {
     p = cur;

@@ -38,6 +38,8 @@ enum class DepthProfile : std::uint8_t { Paper = 0, Natural };
 // smoothly to 1 over the front 40 % (the head and the thickest part of the body keep the paper's ratio).
 double naturalDepthFactor(double s);
 
+inline constexpr double kDefaultLengthMetres = 0.3;
+
 struct ModelParams {
   int sections = 40;        // K: cross-sections along the body axis, 2..400
   int sectionPoints = 8;    // M: control points per cross-section spline, 4..64 (within 0.5 % of the ellipse for
@@ -53,6 +55,9 @@ struct ModelParams {
   std::optional<double> tiltDegrees;  // user override of the detected axis tilt (degrees, see BodyAxis), -45..45
   DepthProfile depthProfile = DepthProfile::Paper;
   bool eyes = true;  // draw and export FishModel::eye (when one was found); false hides it without forgetting it
+  // Length of the fish (tail to snout along the body axis) in a model file's viewer frame, metres, 0.001..100: the
+  // file's root node scales the photo-pixel meshes to it (see io/model_file.h: +Y up, snout towards +Z).
+  double lengthMetres = kDefaultLengthMetres;
   bool operator==(const ModelParams&) const = default;
   // The N asked for fins of `kind`: its own setting, else finSplinePoints.
   int finSplinePointsFor(Part kind) const {

@@ -377,6 +377,7 @@ void checkParams(const ModelParams& p) {
   if (p.tiltDegrees && !(*p.tiltDegrees >= -45.0 && *p.tiltDegrees <= 45.0)) bad("tilt must be -45..45 degrees");
   if (p.depthProfile != DepthProfile::Paper && p.depthProfile != DepthProfile::Natural)
     bad("depth profile must be paper or natural");
+  if (!(p.lengthMetres >= 0.001 && p.lengthMetres <= 100.0)) bad("length must be 0.001..100 metres");
 }
 
 std::string_view depthProfileName(DepthProfile p) { return p == DepthProfile::Natural ? "natural" : "paper"; }

@@ -57,7 +57,7 @@ constexpr const char* k_root = "asset.extras.fishmodel";
                                    const FinModel& f, const FinSettings& fs, const ClosedBSpline& c,
                                    const MeshData& md, const FinMesh& fm) {
   [[maybe_unused]] const auto& [m1, m2, m3, m4, m5, m6, m7, m8, m9, m10, m11] = m;
-  [[maybe_unused]] const auto& [p1, p2, p3, p4, p5, p6, p7, p8, p9, p10, p11, p12] = p;
+  [[maybe_unused]] const auto& [p1, p2, p3, p4, p5, p6, p7, p8, p9, p10, p11, p12, p13] = p;
   [[maybe_unused]] const auto& [a1, a2, a3, a4] = a;
   [[maybe_unused]] const auto& [s1, s2, s3, s4, s5] = s;
   [[maybe_unused]] const auto& [f1, f2, f3, f4, f5, f6, f7, f8, f9, f10] = f;
@@ -209,7 +209,7 @@ class ModelReader : private detail::JsonFields {
     onlyKeys(j,
              {"sections", "section_points", "section_samples", "body_spline_points", "fin_spline_points",
               "fin_kind_spline_points", "depth_ratio", "depth_scale", "head_override", "tilt_override_degrees",
-              "depth_profile", "eyes"},
+              "depth_profile", "eyes", "length_m"},
              w);
     ModelParams p;
     auto count = [&](const char* key) { return integer(need(j, key, w), w + "." + key, INT_MIN, INT_MAX); };
@@ -250,6 +250,7 @@ class ModelReader : private detail::JsonFields {
       p.depthProfile = *profile;
     }
     if (auto eyes = j.find("eyes"); eyes != j.end()) p.eyes = boolean(*eyes, w + ".eyes");
+    if (auto len = j.find("length_m"); len != j.end()) p.lengthMetres = number(*len, w + ".length_m");
     // The ranges are the model builder's (one definition for the CLI, the editor and files).
     try {
       checkParams(p);
@@ -469,6 +470,7 @@ json extrasJson(const FishModel& m, const StoredTexture& bodyTex, const std::vec
   // Likewise written only when not the default.
   if (p.depthProfile != DepthProfile::Paper) params["depth_profile"] = std::string(depthProfileName(p.depthProfile));
   if (!p.eyes) params["eyes"] = false;
+  if (p.lengthMetres != kDefaultLengthMetres) params["length_m"] = p.lengthMetres;
   json sections = json::array();
   for (const BodySection& s : m.sections)
     sections.push_back(
@@ -1373,28 +1375,11 @@ std::vector<std::uint8_t> encodeModelGlb(const FishModel& model, const MeshData&
                                      finTex[i].image >= 0 ? &finTex[i].rect : nullptr, w, h));
   }
 
-  // Root: scaled to 1 m across the largest extent and centred, for viewers; the meshes below stay in photo pixels.
-  glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
-  for (int c : children) {
-    const tinygltf::Accessor& pa =
-        b.gltf.accessors[static_cast<std::size_t>(b.gltf.meshes[static_cast<std::size_t>(
-            b.gltf.nodes[static_cast<std::size_t>(c)].mesh)].primitives[0].attributes.at("POSITION"))];
-    for (int k = 0; k < 3; ++k) {
-      lo[k] = std::min(lo[k], pa.minValues[static_cast<std::size_t>(k)]);
-      hi[k] = std::max(hi[k], pa.maxValues[static_cast<std::size_t>(k)]);
-    }
-  }
+  // Root: the viewer convention (detail::setViewerFrame); the meshes below stay in photo pixels.
   tinygltf::Node root;
   root.name = "fish";
   root.children = children;
-  if (!children.empty()) {
-    const glm::dvec3 extent = hi - lo;
-    const double size = std::max({extent.x, extent.y, extent.z});
-    const double s = size > 0 ? 1.0 / size : 1.0;
-    const glm::dvec3 centre = 0.5 * (lo + hi);
-    root.scale = {s, s, s};
-    root.translation = {-s * centre.x, -s * centre.y, -s * centre.z};
-  }
+  if (!children.empty()) detail::setViewerFrame(root, model);
   b.gltf.nodes.push_back(std::move(root));
   tinygltf::Scene scene;
   scene.name = "fish scene";  // not the root node's name (three.js would rename the node "fish_1")

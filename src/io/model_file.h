@@ -3,8 +3,10 @@
 // fishmodel. Written atomically (io::writeFileAtomic); read through a loader that trusts nothing in the file.
 //
 // What a viewer sees (glTF frames: y up, metres):
-//  - scene 0 has one root node "fish" whose scale and translation make the model 1 unit (1 m) across its largest
-//    extent and centre it at the origin; under it one node + mesh per part: "body", then each fin by part name
+//  - scene 0 ("fish scene") has one root node "fish" whose rotation, scale and translation put the model in the
+//    viewer convention: +Y up, the snout towards +Z (glTF's forward), the body axis along Z (the photo's tilt
+//    undone), the axis midpoint at the origin, params.lengthMetres long (default 0.3 m, `build --length`); the
+//    photographed flank is the fish's right side (-X) when it faces right, its left (+X) when it faces left. asset.generator is "fishmodel VERSION". Under it one node + mesh per part: "body", then each fin by part name
 //    ("dorsal", "pectoral", ...), and "<name>_twin" for the mirrored far-side copy of a paired fin; with an eye (and
 //    params.eyes) "eye" and "eye_twin" after the body (fish::eyeMeshes).
 //  - Each mesh has one triangle primitive: POSITION (float VEC3, world frame of fish_model.h, photo pixels, with
@@ -23,7 +25,7 @@
 //     "params": {"sections", "section_points", "section_samples", "body_spline_points", "fin_spline_points",
 //                "depth_ratio", "depth_scale", "head_override": "auto"|"right"|"left",
 //                "tilt_override_degrees": "auto"|number, ["fin_kind_spline_points": {KIND: N}],
-//                ["depth_profile": "paper"|"natural"], ["eyes": bool]},
+//                ["depth_profile": "paper"|"natural"], ["eyes": bool], ["length_m": metres]},
 //     "body": {"outline": [[x, y], ...], "fit_error": [mean, max],
 //              "axis": {"tail": [x, y], "snout": [x, y], "head_right": bool, "tilt_degrees": number},
 //              "sections": [{"s", "center": [x, y], "a", "b", "shape": [[u, v], ...]}, ...], "texture": TEX},
@@ -31,7 +33,7 @@
 //               "depth", "paired": bool, "settings": {"along", "up", "opening_degrees", "tilt_degrees",
 //               ["thickness_percent"]}, "texture": TEX}, ...],
 //     ["eye": {"center": [x, y], "radius": r}] }
-//   [...]: optional, written only when not the default (depth_profile "paper", eyes true, thickness_percent
+//   [...]: optional, written only when not the default (depth_profile "paper", eyes true, length_m 0.3, thickness_percent
 //   kDefaultFinThicknessPercent, no eye), so files from before they existed load with the defaults.
 //   TEX = "none" | {"image": index into glTF images, "offset": [x, y], "size": [w, h]} (crop rectangle, photo px).
 // At most one fin per fin kind (what buildModel makes from a Project). The meshes in the file are derived data

@@ -169,21 +169,11 @@ std::vector<std::uint8_t> encodeMorphTargetsGlb(const std::vector<const Canonica
   body.name = "body";
   body.mesh = 0;
   b.g.nodes.push_back(std::move(body));
-  // Root: 1 unit across the base mesh's largest extent, centred (as in model files).
-  glm::dvec3 lo(1e300), hi(-1e300);
-  for (const glm::vec3& p : base.positions) {
-    lo = glm::min(lo, glm::dvec3(p));
-    hi = glm::max(hi, glm::dvec3(p));
-  }
+  // Root: the viewer convention of model files (detail::setViewerFrame: +Y up, snout towards +Z, 0.3 m long).
   tinygltf::Node root;
   root.name = "fish";
   root.children = {0};
-  const glm::dvec3 ext = hi - lo;
-  const double size = std::max({ext.x, ext.y, ext.z});
-  const double s = size > 0 ? 1.0 / size : 1.0;
-  const glm::dvec3 c = 0.5 * (lo + hi);
-  root.scale = {s, s, s};
-  root.translation = {-s * c.x, -s * c.y, -s * c.z};
+  detail::setViewerFrame(root, baseModel);
   b.g.nodes.push_back(std::move(root));
   tinygltf::Scene scene;
   scene.name = "fish scene";  // not the root node's name (three.js would rename the node "fish_1")

@@ -10,7 +10,9 @@ For each file:
      pixels (Cycles alpha > 0.5) whose base colour (the diffuse colour pass) is not dark (max channel > 0.1), fewer
      than 1 % may be near-black (max channel < 0.05): faces that a path tracer shades black (the coincident double
      layers of old flat fins) show up as exactly that.
-  4. The silhouettes (alpha) of the two renders agree: IoU >= 0.9 (same camera; they differ by antialiasing, the
+  4. The viewer convention: the body length_m (0.3 m) long along Blender's Y, centred, snout at -Y, a dorsal
+     fin above (+Z).
+  5. The silhouettes (alpha) of the two renders agree: IoU >= 0.9 (same camera; they differ by antialiasing, the
      texture's alpha cut at the fins' rims and Cycles' sampling noise).
 Prints one line per file and the figures; exit status 0 when every check passed, 1 otherwise, 77 (CTest's
 SKIP_RETURN_CODE) with a SKIPPED line when this Python has no bpy module.
@@ -39,7 +41,16 @@ NEAR_BLACK = 0.05         # max RGB channel of a near-black pixel (display-refer
 BRIGHT_BASE = 0.1         # max channel of the diffuse colour pass above which the base colour is "not dark"
 MAX_NEAR_BLACK = 0.01     # fraction of the model's pixels
 MIN_SILHOUETTE_IOU = 0.9
-COINCIDENT_TOLERANCE = 1e-6  # of the model's largest extent (the glTF root scales the model to 1 unit)
+COINCIDENT_TOLERANCE = 1e-6  # metres in the viewer frame (a fish is length_m long, default 0.3 m)
+
+
+def json_length_m(path):
+    """params.length_m of a fishmodel .glb (absent: the default 0.3 m)."""
+    with open(path, 'rb') as f:
+        data = f.read()
+    n = int.from_bytes(data[12:16], 'little')
+    doc = json.loads(data[20:20 + n])
+    return float(doc['asset']['extras']['fishmodel']['params'].get('length_m', 0.3))
 
 
 def reset_scene():
@@ -212,6 +223,24 @@ def check(path, args, width, height):
     result['non_manifold_edges'] = nm_total
     result['coincident_faces'] = scene_dups
 
+    # The viewer convention (glTF +Y up, snout towards +Z; Blender's importer makes that +Z up, snout towards -Y):
+    # the body is the file's length_m (default 0.3 m) from tail to snout apex along Y, centred, the snout apex (the
+    # body mesh's last vertex) in front (-Y), a dorsal fin above the axis.
+    length = json_length_m(path)
+    body_world = [body.matrix_world @ v.co for v in body.data.vertices]
+    ys = [v.y for v in body_world]
+    result['length_y'] = round(max(ys) - min(ys), 4)
+    if abs((max(ys) - min(ys)) - length) > 0.01 * length or abs(max(ys) + min(ys)) > 0.01 * length:
+        problem(f'body spans y {min(ys):.4f}..{max(ys):.4f} m, expected +-{0.5 * length:.4f} (length_m {length})')
+    snout = body_world[-1]
+    if not snout.y < -0.45 * length:
+        problem(f'the snout apex is at y = {snout.y:.4f} m, expected in front (-Y, about {-0.5 * length:.4f})')
+    dorsal = next((o for o in objects if o.name.startswith('dorsal')), None)
+    if dorsal is not None:
+        c = sum((dorsal.matrix_world @ v.co for v in dorsal.data.vertices), Vector()) / len(dorsal.data.vertices)
+        if not c.z > 0.0:
+            problem(f'the dorsal fin is below the axis (centroid z = {c.z:.4f} m)')
+
     set_camera(body, camera, width, height)
     t0 = time.time()
     combined, diffcol = cycles_render(args.work, stem, width, height)
@@ -263,7 +292,7 @@ def main():
                    f"near-black {r.get('near_black_px', '-')} of {r.get('model_px', '-')} px "
                    f"({r.get('near_black_percent', float('nan')):.3f} %), "
                    f"silhouette IoU {r.get('silhouette_iou', float('nan')):.4f}, "
-                   f"Cycles {r.get('cycles_seconds', '-')} s")
+                   f"length along Y {r.get('length_y', '-')} m, Cycles {r.get('cycles_seconds', '-')} s")
         print(f"{'PASS' if r['ok'] else 'FAIL'} {os.path.basename(path)}: {figures}", flush=True)
         for p in r['problems']:
             print(f'    {p}', flush=True)

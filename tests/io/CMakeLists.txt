@@ -19,6 +19,7 @@ fish_add_gtest(io_staged_folder_test SOURCES staged_folder_test.cpp
 # Model files (.glb): round trips, the bad-file catalogue, atomic saves.
 fish_add_gtest(model_file_tests SOURCES model_file_test.cpp
   LIBS fish_io fish_geom fish_seg nlohmann_json::nlohmann_json LABELS io)
+target_compile_definitions(model_file_tests PRIVATE FISHMODEL_VERSION_FOR_TESTS="${PROJECT_VERSION}")
 
 # The Khronos glTF validator on the files we write: model_glb_sample writes them into the build tree, then
 # gltf_validate.mjs (node, with the gltf-validator version pinned in package.json/package-lock.json) must report 0

@@ -11,6 +11,7 @@
 #include <string>
 
 #include <gtest/gtest.h>
+#include <glm/gtc/quaternion.hpp>
 #include <nlohmann/json.hpp>
 
 #include "geom/error.h"
@@ -212,7 +213,7 @@ TEST(ModelFile, LayoutForViewers) {
   const Glb g = splitGlb(builtGlb());
   const json& doc = g.doc;
   EXPECT_EQ(doc["asset"]["version"], "2.0");
-  // Root node scaled to 1 m, parts below it.
+  // The root node, parts below it.
   ASSERT_EQ(doc["scenes"].size(), 1u);
   const json& root = doc["nodes"][doc["scenes"][0]["nodes"][0].get<int>()];
   EXPECT_EQ(root["name"], "fish");
@@ -241,8 +242,12 @@ TEST(ModelFile, LayoutForViewers) {
       EXPECT_FALSE(mat.value("doubleSided", false));  // fins are closed solids now
     }
   }
-  EXPECT_LE((hi - lo) * scale, 1.0 + 1e-9);  // the largest extent is 1 m; x is the fish's length here
-  EXPECT_GE((hi - lo) * scale, 0.999);
+  // The fish's axis (tail to snout of the body) is kDefaultLengthMetres long; the meshes reach further (the caudal
+  // fin beyond the tail).
+  EXPECT_GE((hi - lo) * scale, kDefaultLengthMetres * 0.999);
+  EXPECT_LE((hi - lo) * scale, kDefaultLengthMetres * 1.5);
+  EXPECT_EQ(doc["scenes"][0]["name"], "fish scene");  // not the root node's name
+  EXPECT_EQ(doc["asset"]["generator"], std::string("fishmodel ") + FISHMODEL_VERSION_FOR_TESTS);
   // Twins share their fin's material.
   EXPECT_EQ(doc["materials"].size(), 4u);
   for (const json& img : doc["images"]) {
@@ -250,6 +255,67 @@ TEST(ModelFile, LayoutForViewers) {
     EXPECT_TRUE(img.contains("bufferView"));
     EXPECT_FALSE(img.contains("uri"));
   }
+}
+
+// The viewer convention (issue 10): +Y up, the snout towards +Z, the axis along Z with the photo's tilt undone, the
+// axis midpoint at the origin, params.lengthMetres long; the photographed flank is the fish's right side when it
+// faces right in the photo (-X: glTF's +X is the model's left), its left side when it faces left; for right- and
+// left-facing and
+// tilted fish alike, so fish from different photos stand the same way in one scene. The root node's TRS is applied
+// to the meshes as a viewer does (T R S p).
+TEST(ModelFile, ViewerConvention) {
+  for (const bool right : {true, false})
+    for (const double tilt : {0.0, 12.0, -20.0}) {
+      SCOPED_TRACE(std::string(right ? "right" : "left") + ", tilt " + std::to_string(tilt));
+      ModelParams params;
+      params.headRight = right;
+      params.tiltDegrees = tilt;
+      params.lengthMetres = tilt == 0.0 ? kDefaultLengthMetres : 0.75;
+      const FishModel m = buildModel(makeFishProject(), params);
+      const MeshData body = bodyMesh(m);
+      const std::vector<FinMesh> fins = finMeshes(m);
+      const json doc = splitGlb(toString(encodeModelGlb(m, body, fins))).doc;
+      const json& root = doc["nodes"][doc["scenes"][0]["nodes"][0].get<int>()];
+      ASSERT_TRUE(root.contains("rotation") && root.contains("scale") && root.contains("translation"));
+      const glm::dquat q(root["rotation"][3].get<double>(), root["rotation"][0].get<double>(),
+                         root["rotation"][1].get<double>(), root["rotation"][2].get<double>());
+      const double sc = root["scale"][0];
+      const glm::dvec3 t(root["translation"][0].get<double>(), root["translation"][1].get<double>(),
+                         root["translation"][2].get<double>());
+      auto view = [&](glm::vec3 p) { return t + q * (sc * glm::dvec3(p)); };
+      const double L = params.lengthMetres;
+      // The axis ends: the tail at z = -L/2, the snout at +L/2, both on the z axis.
+      const glm::dvec3 tail = t + q * (sc * photoToWorld(m, m.axis.tail)), snout = t + q * (sc * photoToWorld(m, m.axis.snout));
+      EXPECT_NEAR(snout.z, 0.5 * L, 1e-9 * L);
+      EXPECT_NEAR(tail.z, -0.5 * L, 1e-9 * L);
+      EXPECT_NEAR(glm::length(glm::dvec2(snout.x, snout.y)), 0.0, 1e-9 * L);
+      EXPECT_NEAR(glm::length(glm::dvec2(tail.x, tail.y)), 0.0, 1e-9 * L);
+      // The body mesh: its tail apex (vertex 0) behind, its snout apex (last) ahead; symmetric across x = 0.
+      EXPECT_LT(view(body.positions.front()).z, -0.4 * L);
+      EXPECT_GT(view(body.positions.back()).z, 0.4 * L);
+      double xlo = 1e9, xhi = -1e9;
+      for (const glm::vec3& p : body.positions) {
+        xlo = std::min(xlo, view(p).x);
+        xhi = std::max(xhi, view(p).x);
+      }
+      EXPECT_NEAR(xhi, -xlo, 1e-6 * L);
+      // Up is up: the dorsal fin above the axis; the photographed pectoral fin (not the twin) on the fish's right
+      // (-X) when it faces right, on its left (+X) when it faces left.
+      for (const FinMesh& f : fins) {
+        glm::dvec3 c(0.0);
+        for (const glm::vec3& p : f.mesh.positions) c += view(p);
+        c /= static_cast<double>(f.mesh.positions.size());
+        if (f.kind == Part::Dorsal) EXPECT_GT(c.y, 0.05 * L);
+        if (f.kind == Part::Pectoral) EXPECT_LT((f.twin ? -c.x : c.x) * (right ? 1.0 : -1.0), 0.0);
+      }
+      // The length round-trips (written only when not the default).
+      const FishModel back = decodeModelGlb(encodeModelGlb(m, body, fins), "v.glb");
+      EXPECT_EQ(back.params.lengthMetres, L);
+      EXPECT_EQ(fishmodel(const_cast<json&>(doc))["params"].contains("length_m"), L != kDefaultLengthMetres);
+    }
+  ModelParams bad;
+  bad.lengthMetres = 0.0;
+  EXPECT_EQ(fish::test::codeOf([&] { checkParams(bad); }), ExitCode::Usage);
 }
 
 TEST(ModelFile, TexturesAreCroppedAndRebuiltExactly) {
