@@ -15,7 +15,11 @@
 #include <string_view>
 #include <utility>
 
+#include <unordered_map>
+
 #include <glm/geometric.hpp>
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/quaternion.hpp>
 #include <tiny_gltf.h>
 
 #include "geom/error.h"
@@ -99,6 +103,7 @@ bool isFin(Part p) { return p != Part::Body; }
 // checks textures itself).
 struct ImageSource {
   const tinygltf::Model* gltf = nullptr;
+  bool byName = false;  // another program's file: an image not named after its part is looked up by name
 };
 
 class ModelReader : private detail::JsonFields {
@@ -107,8 +112,9 @@ class ModelReader : private detail::JsonFields {
   ModelReader(std::string what, ExitCode code, ImageSource images)
       : JsonFields(std::move(what), code), m_images(images) {}
 
-  FishModel read(const json& fm) {
-    const std::string r = k_root;
+  // `root`: where `fm` is in the file (asset.extras.fishmodel, or a scene's copy), for the messages.
+  FishModel read(const json& fm, const std::string& root = k_root) {
+    const std::string r = root;
     object(fm, r);
     // Version first, so a newer file is reported as such rather than as a field we do not know.
     const json& version = need(fm, "version", r);
@@ -296,7 +302,7 @@ class ModelReader : private detail::JsonFields {
       sec.shape = spline(need(sj, "shape", wk), wk + ".shape", points, points);
       m.sections.push_back(std::move(sec));
     }
-    m.bodyTexture = texture(need(j, "texture", w), w + ".texture");
+    m.bodyTexture = texture(need(j, "texture", w), w + ".texture", "body");
   }
 
   FinModel readFin(const json& j, const std::string& w) const {
@@ -336,7 +342,7 @@ class ModelReader : private detail::JsonFields {
                                             numberText(kMaxFinThicknessPercent) + ", got " +
                                             numberText(f.settings.thicknessPercent));
     }
-    f.texture = texture(need(j, "texture", w), w + ".texture");
+    f.texture = texture(need(j, "texture", w), w + ".texture", std::string(partName(f.kind)));
     return f;
   }
 
@@ -371,8 +377,10 @@ class ModelReader : private detail::JsonFields {
     }
   }
 
-  // "none", or a crop rectangle of the photo-size RGBA texture stored as a PNG image of the glTF file.
-  Image texture(const json& j, const std::string& w) const {
+  // "none", or a crop rectangle of the photo-size RGBA texture stored as a PNG image of the glTF file. The writer
+  // names each image after its part (`name`); another exporter (Blender) may reorder the images but keeps their
+  // names, so when images[index] is not named `name` and exactly one image is, that one is the texture.
+  Image texture(const json& j, const std::string& w, const std::string& name) const {
     if (j == "none") return Image();
     if (!j.is_object()) fail(w, "must be \"none\" or an object {image, offset, size}, got " + describe(j));
     onlyKeys(j, {"image", "offset", "size"}, w);
@@ -388,10 +396,20 @@ class ModelReader : private detail::JsonFields {
     if (!m_images.gltf) return Image();
 
     const auto& images = m_images.gltf->images;
-    if (static_cast<std::size_t>(index) >= images.size())
+    std::size_t at = static_cast<std::size_t>(index);
+    if (m_images.byName && (at >= images.size() || images[at].name != name)) {
+      std::size_t named = images.size(), count = 0;
+      for (std::size_t i = 0; i < images.size(); ++i)
+        if (images[i].name == name) {
+          named = i;
+          ++count;
+        }
+      if (count == 1) at = named;
+    }
+    if (at >= images.size())
       fail(w + ".image", "refers to images[" + std::to_string(index) + "], the file has " + str(images.size()));
-    const tinygltf::Image& img = images[static_cast<std::size_t>(index)];
-    const std::string wi = "images[" + std::to_string(index) + "]";
+    const tinygltf::Image& img = images[at];
+    const std::string wi = "images[" + std::to_string(at) + "]";
     if (img.mimeType != "image/png") fail(wi, "must be a PNG (mimeType \"image/png\"), got " + quote(img.mimeType));
     if (img.image.empty()) fail(wi, "has no data");
     const std::span<const std::uint8_t> bytes(img.image.data(), img.image.size());
@@ -1270,6 +1288,149 @@ class GltfChecker {
   }
 };
 
+
+// ---------------------------------------------------------------------------------------------------------------
+// A file that another program wrote (Blender's exporter, with the parameters kept in the scene's extras): its
+// meshes must be the ones the parameters make, since fishmodel rebuilds every mesh from them and an edit made
+// there would be lost without a word. Each part's mesh node (by name: "body", "eye", "eye_twin", each fin and its
+// "_twin") must be there, and its vertices, placed by the node transforms from the scene root, must be ours placed
+// by our root (detail::setViewerFrame) as sets of points: every vertex of either within kMeshTolerance of one of the
+// other (exporters reorder, split and merge vertices). A part missing, renamed or moved is refused (DataErr).
+
+glm::dmat4 nodeMatrix(const tinygltf::Node& n) {
+  if (n.matrix.size() == 16) {
+    glm::dmat4 m(1.0);
+    for (int c = 0; c < 4; ++c)
+      for (int r = 0; r < 4; ++r) m[c][r] = n.matrix[static_cast<std::size_t>(c * 4 + r)];
+    return m;
+  }
+  glm::dmat4 t(1.0), r(1.0), sc(1.0);
+  if (n.translation.size() == 3) t = glm::translate(glm::dmat4(1.0), {n.translation[0], n.translation[1], n.translation[2]});
+  if (n.rotation.size() == 4)
+    r = glm::mat4_cast(glm::normalize(glm::dquat(n.rotation[3], n.rotation[0], n.rotation[1], n.rotation[2])));
+  if (n.scale.size() == 3) sc = glm::scale(glm::dmat4(1.0), {n.scale[0], n.scale[1], n.scale[2]});
+  return t * r * sc;
+}
+
+// The POSITION data of a mesh's primitives, placed by `world`; false when one is not float VEC3.
+bool placedPositions(const tinygltf::Model& g, const tinygltf::Mesh& mesh, const glm::dmat4& world,
+                     std::vector<glm::dvec3>& out) {
+  for (const tinygltf::Primitive& prim : mesh.primitives) {
+    const auto it = prim.attributes.find("POSITION");
+    if (it == prim.attributes.end()) return false;
+    const tinygltf::Accessor& a = g.accessors[static_cast<std::size_t>(it->second)];
+    if (a.componentType != TINYGLTF_COMPONENT_TYPE_FLOAT || a.type != TINYGLTF_TYPE_VEC3 || a.bufferView < 0 ||
+        a.sparse.isSparse)
+      return false;
+    const tinygltf::BufferView& v = g.bufferViews[static_cast<std::size_t>(a.bufferView)];
+    const std::vector<unsigned char>& data = g.buffers[static_cast<std::size_t>(v.buffer)].data;
+    const std::size_t stride = v.byteStride ? v.byteStride : 12;
+    const std::size_t start = v.byteOffset + a.byteOffset;
+    if (a.count > 0 && (start + (a.count - 1) * stride + 12 > data.size() || start + (a.count - 1) * stride + 12 >
+                                                                                  v.byteOffset + v.byteLength))
+      return false;
+    for (std::size_t i = 0; i < a.count; ++i) {
+      float f[3];
+      std::memcpy(f, data.data() + start + i * stride, sizeof f);
+      out.push_back(glm::dvec3(world * glm::dvec4(f[0], f[1], f[2], 1.0)));
+    }
+  }
+  return true;
+}
+
+// How many points of `a` lie farther than tol from every point of `b` (a hash grid of cell tol over b).
+std::size_t unmatched(const std::vector<glm::dvec3>& a, const std::vector<glm::dvec3>& b, double tol) {
+  struct Key {
+    long long x, y, z;
+    bool operator==(const Key&) const = default;
+  };
+  struct Hash {
+    std::size_t operator()(const Key& k) const {
+      return std::hash<long long>()(k.x * 73856093LL ^ k.y * 19349663LL ^ k.z * 83492791LL);
+    }
+  };
+  auto key = [&](const glm::dvec3& p) {
+    return Key{static_cast<long long>(std::floor(p.x / tol)), static_cast<long long>(std::floor(p.y / tol)),
+               static_cast<long long>(std::floor(p.z / tol))};
+  };
+  std::unordered_map<Key, std::vector<std::size_t>, Hash> grid;
+  for (std::size_t i = 0; i < b.size(); ++i) grid[key(b[i])].push_back(i);
+  std::size_t count = 0;
+  for (const glm::dvec3& p : a) {
+    const Key k = key(p);
+    bool found = false;
+    for (long long dx = -1; dx <= 1 && !found; ++dx)
+      for (long long dy = -1; dy <= 1 && !found; ++dy)
+        for (long long dz = -1; dz <= 1 && !found; ++dz) {
+          const auto cell = grid.find(Key{k.x + dx, k.y + dy, k.z + dz});
+          if (cell == grid.end()) continue;
+          for (const std::size_t j : cell->second)
+            if (glm::length(b[j] - p) <= tol) {
+              found = true;
+              break;
+            }
+        }
+    if (!found) ++count;
+  }
+  return count;
+}
+
+void checkMeshesMatchParameters(const tinygltf::Model& g, const FishModel& model, const std::string& w) {
+  // Ours, by node name, placed by our root.
+  std::vector<std::pair<std::string, const MeshData*>> parts;
+  const MeshData body = bodyMesh(model);
+  const std::vector<FinMesh> fins = finMeshes(model);
+  const std::vector<MeshData> eyes = eyeMeshes(model);
+  parts.push_back({"body", &body});
+  for (std::size_t e = 0; e < eyes.size(); ++e) parts.push_back({e == 0 ? "eye" : "eye_twin", &eyes[e]});
+  for (const FinMesh& f : fins)
+    if (!f.mesh.positions.empty())
+      parts.push_back({std::string(partName(model.fins[static_cast<std::size_t>(f.fin)].kind)) + (f.twin ? "_twin" : ""),
+                       &f.mesh});
+  tinygltf::Node root;
+  detail::setViewerFrame(root, model);
+  const glm::dmat4 ourRoot = nodeMatrix(root);
+  const double tol = kMeshTolerance * model.params.lengthMetres;
+
+  // Theirs: every mesh node of the default scene (or scene 0) with its world matrix.
+  std::unordered_map<std::string, std::vector<glm::dvec3>> theirs;
+  std::vector<std::pair<int, glm::dmat4>> stack;
+  const int sceneIndex = g.defaultScene >= 0 ? g.defaultScene : 0;
+  if (static_cast<std::size_t>(sceneIndex) < g.scenes.size())
+    for (const int n : g.scenes[static_cast<std::size_t>(sceneIndex)].nodes) stack.push_back({n, glm::dmat4(1.0)});
+  std::size_t visited = 0;
+  while (!stack.empty() && visited++ < g.nodes.size() * 4 + 16) {  // the checker refused cycles; a bound anyway
+    const auto [n, parent] = stack.back();
+    stack.pop_back();
+    const tinygltf::Node& node = g.nodes[static_cast<std::size_t>(n)];
+    const glm::dmat4 world = parent * nodeMatrix(node);
+    if (node.mesh >= 0) {
+      std::vector<glm::dvec3>& pts = theirs[node.name];
+      if (!placedPositions(g, g.meshes[static_cast<std::size_t>(node.mesh)], world, pts))
+        throw Error(ExitCode::DataErr, w + ": the mesh of node \"" + sanitizeLine(node.name) +
+                                           "\" has no float positions (edited in another program?)");
+    }
+    for (const int c : node.children) stack.push_back({c, world});
+  }
+  for (const auto& [name, mesh] : parts) {
+    const auto it = theirs.find(name);
+    if (it == theirs.end())
+      throw Error(ExitCode::DataErr,
+                  w + ": the " + name + " mesh is missing (renamed or deleted in another program?); fishmodel rebuilds "
+                      "every mesh from the model's parameters, so the file must keep each part as it wrote it");
+    std::vector<glm::dvec3> ours;
+    ours.reserve(mesh->positions.size());
+    for (const glm::vec3& p : mesh->positions) ours.push_back(glm::dvec3(ourRoot * glm::dvec4(glm::dvec3(p), 1.0)));
+    const std::size_t moved = unmatched(it->second, ours, tol) + unmatched(ours, it->second, tol);
+    if (moved > 0)
+      throw Error(ExitCode::DataErr,
+                  w + ": the " + name + " mesh was edited in another program (" + str(moved) +
+                      " vertices not where the model's parameters put them); fishmodel rebuilds every mesh from the "
+                      "parameters, so geometry edits cannot be kept: change the shape in fishmodel, or import the "
+                      "file as a plain mesh");
+  }
+}
+
 FishModel decodeChecked(std::span<const std::uint8_t> bytes, const std::string& w) {
   if (bytes.size() > kMaxModelFileBytes)
     throw Error(ExitCode::DataErr, w + ": " + str(bytes.size()) + " bytes, larger than the limit of " +
@@ -1286,12 +1447,33 @@ FishModel decodeChecked(std::span<const std::uint8_t> bytes, const std::string& 
   GltfChecker(gltf, w).run();
 
   // Our data, read from our own parse of the JSON (tinygltf's copy of "extras" drops empty arrays and nulls).
+  // asset.extras.fishmodel, else the default scene's extras.fishmodel (the copy that Blender's importer and exporter
+  // keep: a model re-exported from Blender with Include > Custom Properties has only that one).
+  auto fishmodelOf = [](const json& holder) -> const json* {
+    if (!holder.is_object()) return nullptr;
+    const auto extras = holder.find("extras");
+    if (extras == holder.end() || !extras->is_object()) return nullptr;
+    const auto it = extras->find("fishmodel");
+    return it == extras->end() ? nullptr : &*it;
+  };
   const json* fm = nullptr;
-  if (auto asset = doc.find("asset"); asset != doc.end() && asset->is_object())
-    if (auto extras = asset->find("extras"); extras != asset->end() && extras->is_object())
-      if (auto it = extras->find("fishmodel"); it != extras->end()) fm = &*it;
-  if (!fm) throw Error(ExitCode::DataErr, w + ": not a fishmodel file: asset.extras.fishmodel is missing");
-  return ModelReader(w, ExitCode::DataErr, ImageSource{&gltf}).read(*fm);
+  std::string root = k_root;
+  if (auto asset = doc.find("asset"); asset != doc.end()) fm = fishmodelOf(*asset);
+  const std::size_t scene = gltf.defaultScene >= 0 ? static_cast<std::size_t>(gltf.defaultScene) : 0;
+  if (!fm && scene < gltf.scenes.size()) {
+    fm = fishmodelOf(doc["scenes"][scene]);
+    root = "scenes[" + str(scene) + "].extras.fishmodel";
+  }
+  if (!fm)
+    throw Error(ExitCode::DataErr, w + ": not a fishmodel file: asset.extras.fishmodel is missing (and no scene "
+                                       "holds it: re-exported from Blender, tick Include > Custom Properties)");
+
+  // Our own files' meshes are made from the parameters; another program's (a Blender re-export) may have reordered
+  // the images and edited the meshes.
+  const bool ours = gltf.asset.generator.rfind("fishmodel", 0) == 0;
+  FishModel model = ModelReader(w, ExitCode::DataErr, ImageSource{&gltf, !ours}).read(*fm, root);
+  if (!ours) checkMeshesMatchParameters(gltf, model, w);
+  return model;
 }
 
 }  // namespace
@@ -1384,6 +1566,13 @@ std::vector<std::uint8_t> encodeModelGlb(const FishModel& model, const MeshData&
   tinygltf::Scene scene;
   scene.name = "fish scene";  // not the root node's name (three.js would rename the node "fish_1")
   scene.nodes = {static_cast<int>(b.gltf.nodes.size() - 1)};
+  {
+    // The same parameters again where Blender keeps them (a scene's extras become the scene's custom properties,
+    // exported again with Include > Custom Properties); the loader reads asset.extras first.
+    tinygltf::Value::Object sceneExtras;
+    sceneExtras.emplace("fishmodel", toValue(extras));
+    scene.extras = tinygltf::Value(std::move(sceneExtras));
+  }
   b.gltf.scenes.push_back(std::move(scene));
   b.gltf.defaultScene = 0;
   if (b.gltf.buffers[0].data.empty()) b.gltf.buffers.clear();  // no meshes, no images: no BIN chunk

@@ -19,7 +19,9 @@
 //    UVs remapped to the crop. Pixels outside the crop are all zero, so the crop offset rebuilds the photo-size
 //    texture exactly. A part without a texture gets a plain white material.
 //
-// What fishmodel reads back: asset.extras.fishmodel, every editable parameter in photo pixels, doubles written
+// What fishmodel reads back: asset.extras.fishmodel (the same object is also in scenes[0].extras.fishmodel, where
+// Blender keeps it: a file re-exported from Blender with Include > Custom Properties is read from there, its images
+// found by name when Blender reordered them), every editable parameter in photo pixels, doubles written
 // shortest-round-trip so they load bit-exact (version 1):
 //   { "version": 1, "photo": {"width": W, "height": H},
 //     "params": {"sections", "section_points", "section_samples", "body_spline_points", "fin_spline_points",
@@ -83,6 +85,11 @@ std::vector<std::uint8_t> encodeModelGlb(const FishModel& model, const MeshData&
 // seg/image_io.h, the textures it declares within kMaxModelTextureBytes before any is decoded, counts matching the
 // params, params in the ranges of fish::checkParams, version 1) and the textures (PNG headers checked before
 // decoding by fish::seg).
+// A file another program wrote (asset.generator not "fishmodel ..."; e.g. Blender's exporter, which keeps the
+// parameters in the scene's extras) is loaded only when its meshes are the ones the parameters make: each part's
+// mesh node by name, its vertices placed by the node transforms within kMeshTolerance * params.lengthMetres of ours
+// (as point sets); else DataErr saying which part was edited, renamed or deleted.
+inline constexpr double kMeshTolerance = 1e-4;
 FishModel decodeModelGlb(std::span<const std::uint8_t> bytes, const std::string& what);
 
 // Computes the meshes (fish::bodyMesh, fish::finMeshes) and writes the file atomically: the old file stays intact

@@ -412,7 +412,19 @@ std::vector<Case> catalogue() {
   c.push_back(modelCase("ModelExtrasVersion", "model file version 7 is not supported", glbWith([](json& d) {
                           d["asset"]["extras"]["fishmodel"]["version"] = 7;
                         })));
-  c.push_back(modelCase("ModelNotOurs", "not a fishmodel file: asset.extras.fishmodel is missing", glbWith([](json& d) { d["asset"].erase("extras"); })));
+  c.push_back(modelCase("ModelNotOurs", "not a fishmodel file: asset.extras.fishmodel is missing", glbWith([](json& d) {
+                          d["asset"].erase("extras");
+                          d["scenes"][0].erase("extras");
+                        })));
+  // Another program's re-export (its generator not ours, the parameters only in the scene's extras) whose body
+  // mesh was moved: refused, naming the part.
+  c.push_back(modelCase("ModelMeshEditedElsewhere", "the body mesh was edited in another program",
+                        glbWith([](json& d) {
+                          d["asset"].erase("extras");
+                          d["asset"]["generator"] = "another exporter";
+                          for (json& n : d["nodes"])
+                            if (n.value("name", "") == "body") n["scale"] = {1.0, 1.1, 1.0};
+                        })));
   c.push_back({"ModelIsAFolder", 66, "is a folder, not a file", {"render", "@m.glb", "-o", "@out.png"},
                [](const fs::path& dir) { fs::create_directories(dir / "m.glb"); }});
   c.push_back({"ModelMissing", 66, "no such file", {"render", "@m.glb", "-o", "@out.png"}, files({})});

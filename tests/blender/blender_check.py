@@ -12,7 +12,10 @@ For each file:
      layers of old flat fins) show up as exactly that.
   4. The viewer convention: the body length_m (0.3 m) long along Blender's Y, centred, snout at -Y, a dorsal
      fin above (+Z).
-  5. The silhouettes (alpha) of the two renders agree: IoU >= 0.9 (same camera; they differ by antialiasing, the
+  5. A round trip through Blender (import, export with Include > Custom Properties): `fishmodel render` of the
+     re-export draws exactly the original's silhouette and `fishmodel db add` takes it; a re-export without custom
+     properties, or with the body edited in Blender, is refused (exit 65, one line saying why).
+  6. The silhouettes (alpha) of the two renders agree: IoU >= 0.9 (same camera; they differ by antialiasing, the
      texture's alpha cut at the fins' rims and Cycles' sampling noise).
 Prints one line per file and the figures; exit status 0 when every check passed, 1 otherwise, 77 (CTest's
 SKIP_RETURN_CODE) with a SKIPPED line when this Python has no bpy module.
@@ -179,6 +182,57 @@ def cycles_render(workdir, stem, width, height):
     return combined, diffcol
 
 
+def fishmodel_run(args, argv):
+    return subprocess.run([args.fishmodel] + argv, capture_output=True, text=True,
+                          env={k: v for k, v in os.environ.items() if k not in ('DISPLAY', 'WAYLAND_DISPLAY')})
+
+
+def round_trip(path, args, stem, problem, result):
+    """Blender's import and export, as an artist who opens the model and saves it again: with Include > Custom
+    Properties (export_extras) the parameters come back (in the scene's extras) and fishmodel renders the re-export
+    exactly as the original and adds it to a database; without them, or with the body edited in Blender, fishmodel
+    refuses the file with a message that says why."""
+    def export(name, extras, edit=None):
+        reset_scene()
+        bpy.ops.import_scene.gltf(filepath=path)
+        if edit:
+            edit()
+        out = os.path.join(args.work, f'{stem}_{name}.glb')
+        bpy.ops.export_scene.gltf(filepath=out, export_format='GLB', export_extras=extras)
+        return out
+
+    kept = export('blender', True)
+    silhouettes = []
+    for f in (path, kept):
+        png = os.path.join(args.work, f'{stem}_{os.path.basename(f)}_sil.png')
+        r = fishmodel_run(args, ['render', f, '--silhouette', '-o', png])
+        if r.returncode != 0:
+            problem(f'fishmodel render of the Blender re-export failed ({r.returncode}): {r.stderr.strip()}')
+            return
+        silhouettes.append(load_pixels(png))
+    result['round_trip_identical'] = bool((silhouettes[0] == silhouettes[1]).all())
+    if not result['round_trip_identical']:
+        problem('the Blender re-export renders differently from the original')
+    db = os.path.join(args.work, f'{stem}_db')
+    r = fishmodel_run(args, ['db', 'add', kept, '--db', db])
+    if r.returncode != 0:
+        problem(f'fishmodel db add of the Blender re-export failed ({r.returncode}): {r.stderr.strip()}')
+
+    def refused(f, needle, what):
+        r = fishmodel_run(args, ['render', f, '-o', os.path.join(args.work, f'{stem}_refused.png')])
+        if r.returncode != 65 or needle not in r.stderr or r.stderr.count('\n') != 1:
+            problem(f'{what}: expected exit 65 with one line containing "{needle}", got {r.returncode}: '
+                    f'{r.stderr.strip()}')
+
+    refused(export('no_extras', False), 'Custom Properties', 'a re-export without custom properties')
+
+    def stretch_body():
+        body = bpy.data.objects['body']
+        for v in body.data.vertices:
+            v.co.x *= 1.05
+    refused(export('edited', True, stretch_body), 'edited in another program', 'a re-export with the body edited')
+
+
 def check(path, args, width, height):
     stem = os.path.splitext(os.path.basename(path))[0]
     result = {'file': path, 'ok': True, 'problems': []}
@@ -241,6 +295,11 @@ def check(path, args, width, height):
         if not c.z > 0.0:
             problem(f'the dorsal fin is below the axis (centroid z = {c.z:.4f} m)')
 
+    round_trip(path, args, stem, problem, result)
+    reset_scene()
+    bpy.ops.import_scene.gltf(filepath=path)
+    body = next(o for o in mesh_objects() if o.name.startswith('body'))
+
     set_camera(body, camera, width, height)
     t0 = time.time()
     combined, diffcol = cycles_render(args.work, stem, width, height)
@@ -292,7 +351,9 @@ def main():
                    f"near-black {r.get('near_black_px', '-')} of {r.get('model_px', '-')} px "
                    f"({r.get('near_black_percent', float('nan')):.3f} %), "
                    f"silhouette IoU {r.get('silhouette_iou', float('nan')):.4f}, "
-                   f"length along Y {r.get('length_y', '-')} m, Cycles {r.get('cycles_seconds', '-')} s")
+                   f"length along Y {r.get('length_y', '-')} m, "
+                   f"Blender round trip {'identical' if r.get('round_trip_identical') else 'DIFFERS'}, "
+                   f"Cycles {r.get('cycles_seconds', '-')} s")
         print(f"{'PASS' if r['ok'] else 'FAIL'} {os.path.basename(path)}: {figures}", flush=True)
         for p in r['problems']:
             print(f'    {p}', flush=True)

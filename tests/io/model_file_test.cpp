@@ -652,9 +652,71 @@ TEST(ModelFileBroken, MissingExtrasFields) {
     }
     expectBroken(withJson([&](json& d) { fishmodel(d)[p.parent_pointer()].erase(p.back()); }), where + " is missing");
   }
-  expectBroken(withJson([](json& d) { d["asset"]["extras"].erase("fishmodel"); }),
-               "not a fishmodel file: asset.extras.fishmodel is missing");
-  expectBroken(withJson([](json& d) { d["asset"].erase("extras"); }), "not a fishmodel file");
+  // Without the scene's copy too (only one of the two is enough: see SceneExtrasAsBlenderKeepsThem).
+  expectBroken(withJson([](json& d) {
+                 d["asset"]["extras"].erase("fishmodel");
+                 d["scenes"][0].erase("extras");
+               }),
+               "not a fishmodel file: asset.extras.fishmodel is missing (and no scene holds it: re-exported from "
+               "Blender, tick Include > Custom Properties)");
+  expectBroken(withJson([](json& d) {
+                 d["asset"].erase("extras");
+                 d["scenes"][0]["extras"].erase("fishmodel");
+               }),
+               "not a fishmodel file");
+  // A broken field of the scene's copy is reported where it is.
+  expectBroken(withJson([](json& d) {
+                 d["asset"].erase("extras");
+                 d["scenes"][0]["extras"]["fishmodel"]["body"].erase("axis");
+               }),
+               "scenes[0].extras.fishmodel.body.axis is missing");
+}
+
+// The parameters are also in the scene's extras, where Blender's importer and exporter keep them (as the scene's
+// custom properties): a file whose asset.extras are gone loads from that copy, equal to the original. Another
+// program's file (its generator not fishmodel) finds its textures by image name when the images were reordered,
+// and is refused when a part's mesh is not the one the parameters make (moved, missing); the Blender round trip
+// itself is tests/blender/blender_check.py.
+TEST(ModelFile, SceneExtrasAsBlenderKeepsThem) {
+  const FishModel& m = builtModel();
+  const Glb g = splitGlb(builtGlb());
+  EXPECT_EQ(g.doc["scenes"][0]["extras"]["fishmodel"], g.doc["asset"]["extras"]["fishmodel"]);
+  EXPECT_EQ(decodeModelGlb(bytesOf(withJson([](json& d) { d["asset"].erase("extras"); })), "s.glb"), m);
+
+  // As Blender writes it: another generator, the asset's extras gone, the images in another order (their
+  // references in the extras left pointing at the old indices), every mesh as it was.
+  auto foreign = [](json& d) {
+    d["asset"].erase("extras");
+    d["asset"]["generator"] = "Khronos glTF Blender I/O v4.2.57";
+    json& imgs = d["images"];
+    ASSERT_GE(imgs.size(), 2u);
+    std::swap(imgs[0], imgs[1]);
+    for (json& tex : d["textures"]) {
+      if (tex["source"] == 0) tex["source"] = 1;
+      else if (tex["source"] == 1) tex["source"] = 0;
+    }
+  };
+  EXPECT_EQ(decodeModelGlb(bytesOf(withJson(foreign)), "b.glb"), m);
+  // Ours stay strict: a reference to the wrong image is an error, not looked up by name.
+  expectBroken(withJson([](json& d) {
+                 json& imgs = d["images"];
+                 std::swap(imgs[0], imgs[1]);
+               }),
+               "images[");
+
+  // A part renamed (so missing), and a moved mesh: refused, naming the part.
+  expectBroken(withJson([&](json& d) {
+                 foreign(d);
+                 for (json& n : d["nodes"])
+                   if (n.value("name", "") == "dorsal") n["name"] = "Dorsal fin";
+               }),
+               "the dorsal mesh is missing");
+  expectBroken(withJson([&](json& d) {
+                 foreign(d);
+                 for (json& n : d["nodes"])
+                   if (n.value("name", "") == "body") n["translation"] = {0.0, 5.0, 0.0};  // 5 photo px up
+               }),
+               "the body mesh was edited in another program");
 }
 
 TEST(ModelFileBroken, WrongTypesAndCounts) {
