@@ -200,9 +200,32 @@ inline void expectSameFolder(const FolderSnapshot& before, const FolderSnapshot&
     if (!allowed(rel) && !before.count(rel)) ADD_FAILURE() << rel << " was created (" << bytes.size() << " bytes)";
 }
 
+// Built with AddressSanitizer (tools/sanitize.sh). There a child's peak RSS is not the program's (ASan's shadow
+// memory, and a quarantine that keeps up to 256 MiB of freed blocks), and ASan itself reserves terabytes of address
+// space and starts threads of its own: memory figures are not checked, and cases that limit the address space or
+// the number of processes (asanCannotHonour) are skipped; the normal build checks both.
+#if defined(__SANITIZE_ADDRESS__)
+inline constexpr bool kUnderAsan = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+inline constexpr bool kUnderAsan = true;
+#else
+inline constexpr bool kUnderAsan = false;
+#endif
+#else
+inline constexpr bool kUnderAsan = false;
+#endif
+
+inline bool asanCannotHonour(const std::vector<std::pair<int, rlim_t>>& limits) {
+  for (const auto& [resource, value] : limits)
+    if (resource == RLIMIT_AS || resource == RLIMIT_DATA || resource == RLIMIT_NPROC) return kUnderAsan;
+  return false;
+}
+
 // The memory goal of issue 8 for one child: peak RSS <= 50 x the size of its input files + 300 MB, and never over
-// 1.5 GB. `inputBytes`: the bytes of every file the command reads.
+// 1.5 GB. `inputBytes`: the bytes of every file the command reads. Not checked under ASan (kUnderAsan).
 inline void expectPeakRssWithinBudget(const ChildResult& r, std::uint64_t inputBytes) {
+  if (kUnderAsan) return;
   const std::uint64_t peak = static_cast<std::uint64_t>(r.maxRssKb) * 1024;
   const std::uint64_t budget = std::min<std::uint64_t>(50 * inputBytes + (std::uint64_t{300} << 20),
                                                        std::uint64_t{1536} << 20);

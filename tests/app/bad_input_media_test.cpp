@@ -594,6 +594,7 @@ class Catalogue : public ::testing::TestWithParam<std::size_t> {};
 
 TEST_P(Catalogue, Case) {
   const Case& c = cases()[GetParam()];
+  if (test::asanCannotHonour(c.options.limits)) GTEST_SKIP() << "address-space or process limits under ASan";
   // Named by number: a needle must not match the folder's name in a message.
   const fs::path scratch = test::freshScratch("bad_media_" + std::to_string(GetParam()));
   const fs::path dir = scratch / "case";
@@ -615,8 +616,9 @@ TEST_P(Catalogue, Case) {
   RecordProperty("input_bytes", std::to_string(input));
 
   test::expectOutcome(r, c.code, c.needle);
-  EXPECT_LE(rssMb, goalMb) << "peak RSS over the goal for " << input << " input bytes";
-  if (c.maxRssMb > 0) EXPECT_LE(rssMb, c.maxRssMb) << "peak RSS: the input was read whole?";
+  // Memory is not measured under ASan (test::kUnderAsan).
+  if (!test::kUnderAsan) EXPECT_LE(rssMb, goalMb) << "peak RSS over the goal for " << input << " input bytes";
+  if (c.maxRssMb > 0 && !test::kUnderAsan) EXPECT_LE(rssMb, c.maxRssMb) << "peak RSS: the input was read whole?";
 
   test::expectSameFolder(before, snapshot(dir), c.outputs);
   if (c.check && r.status == c.code) c.check(dir);

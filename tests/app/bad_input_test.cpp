@@ -939,6 +939,7 @@ class Catalogue : public ::testing::TestWithParam<std::size_t> {};
 
 TEST_P(Catalogue, Case) {
   const Case& c = cases()[GetParam()];
+  if (test::asanCannotHonour(c.limits)) GTEST_SKIP() << "address-space or process limits under ASan";
   // Named by number: a needle must not match the folder's name in a message.
   const fs::path scratch = test::freshScratch("bad_input_" + std::to_string(GetParam()));
   const fs::path dir = scratch / "case";

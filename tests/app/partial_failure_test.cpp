@@ -292,6 +292,7 @@ TEST_F(PartialFailure, FullFileSystemKeepsEveryFile) {
 // plain line ("out of memory", or "cannot start a thread" when a thread stack is what does not fit), never 70 or a
 // signal, the old outputs kept.
 TEST_F(PartialFailure, OutOfMemoryIsExit71) {
+  if (test::kUnderAsan) GTEST_SKIP() << "ASan reserves more address space than any limit here";
   // The smallest address-space limit (in MiB) under which `fishmodel --version` starts: shared libraries and their
   // static initialisers need some hundreds of MiB, which differs between machines.
   auto starts = [&](rlim_t mib) {
