@@ -17,6 +17,15 @@ else()
     COMMAND sh -c "echo 'node (Node.js) not found: install nodejs and run npm ci --prefix tests/io' >&2; exit 1")
 endif()
 set_tests_properties(shared_fish_gltf_validator PROPERTIES LABELS "node;app" FIXTURES_REQUIRED shared_fish_models)
+# three.js' GLTFLoader (npm three, pinned in tests/io/package.json): names, normals, UVs and the viewer convention.
+if(FISH_NODE_EXECUTABLE)
+  add_test(NAME shared_fish_three_loader
+    COMMAND "${FISH_NODE_EXECUTABLE}" "${PROJECT_SOURCE_DIR}/tests/io/three_model_check.mjs" "${FISH_SHARED_MODELS_DIR}")
+else()
+  add_test(NAME shared_fish_three_loader
+    COMMAND sh -c "echo 'node (Node.js) not found: install nodejs and run npm ci --prefix tests/io' >&2; exit 1")
+endif()
+set_tests_properties(shared_fish_three_loader PROPERTIES LABELS "node;app" FIXTURES_REQUIRED shared_fish_models)
 
 # The venv tools/setup.sh --tests makes; any other Python without bpy makes the test say SKIPPED (exit 77).
 if(EXISTS "${PROJECT_SOURCE_DIR}/tests/blender/.venv/bin/python")
@@ -29,10 +38,12 @@ if(FISH_BLENDER_PYTHON)
   add_test(NAME blender_glb_check
     COMMAND "${FISH_BLENDER_PYTHON}" "${CMAKE_CURRENT_SOURCE_DIR}/blender_check.py" --fishmodel $<TARGET_FILE:fishmodel>
       --work "${CMAKE_CURRENT_BINARY_DIR}/renders" --json "${CMAKE_CURRENT_BINARY_DIR}/blender_check.json"
+      --morph "${CMAKE_BINARY_DIR}/tests/io/morph_samples/morph_targets.glb" --morph-names round,boxy,egg
       "${FISH_SHARED_MODELS_DIR}")
 else()
   add_test(NAME blender_glb_check COMMAND sh -c "echo 'SKIPPED: no Python found for the Blender test'; exit 77")
 endif()
 # Cycles uses both cores; one render at a time keeps the other tests' timing figures meaningful.
-set_tests_properties(blender_glb_check PROPERTIES LABELS blender SKIP_RETURN_CODE 77 FIXTURES_REQUIRED shared_fish_models
+set_tests_properties(blender_glb_check PROPERTIES LABELS blender SKIP_RETURN_CODE 77
+  FIXTURES_REQUIRED "shared_fish_models;io_morph_samples"
   RUN_SERIAL TRUE TIMEOUT 900)

@@ -13,7 +13,8 @@ For each file:
   4. The viewer convention: the body length_m (0.3 m) long along Blender's Y, centred, snout at -Y, a dorsal
      fin above (+Z).
   5. A round trip through Blender (import, export with Include > Custom Properties): `fishmodel render` of the
-     re-export draws exactly the original's silhouette and `fishmodel db add` takes it; a re-export without custom
+     re-export draws exactly the original's silhouette, the Khronos validator gives it 0 errors and 0 warnings and
+     `fishmodel db add` takes it; a re-export without custom
      properties, or with the body edited in Blender, is refused (exit 65, one line saying why).
   6. The silhouettes (alpha) of the two renders agree: IoU >= 0.9 (same camera; they differ by antialiasing, the
      texture's alpha cut at the fins' rims and Cycles' sampling noise).
@@ -26,6 +27,7 @@ import argparse
 import json
 import math
 import os
+import shutil
 import subprocess
 import sys
 import time
@@ -202,6 +204,15 @@ def round_trip(path, args, stem, problem, result):
         return out
 
     kept = export('blender', True)
+    # The Khronos validator on Blender's re-export: 0 errors, 0 warnings (our extras must not make it invalid).
+    node = shutil.which('node')
+    validator = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'io', 'gltf_validate.mjs')
+    if not node:
+        problem('node not found: cannot validate the Blender re-export')
+    else:
+        v = subprocess.run([node, validator, '--no-warnings', kept], capture_output=True, text=True)
+        if v.returncode != 0:
+            problem(f'the Khronos validator refuses the Blender re-export: {(v.stdout + v.stderr).strip()[-400:]}')
     silhouettes = []
     for f in (path, kept):
         png = os.path.join(args.work, f'{stem}_{os.path.basename(f)}_sil.png')
@@ -332,6 +343,8 @@ def main():
     ap.add_argument('--size', default='320x200')
     ap.add_argument('--report-only', action='store_true', help='print the figures, exit 0 whatever they are')
     ap.add_argument('--json', help='write the figures here')
+    ap.add_argument('--morph', help='a morph-target export (fishmodel blend --morph) to import too')
+    ap.add_argument('--morph-names', help='its targets, comma-separated, in order')
     ap.add_argument('files', nargs='+', help='.glb files, or folders of them')
     args = ap.parse_args(argv)
     files = []
@@ -355,6 +368,30 @@ def main():
                    f"Blender round trip {'identical' if r.get('round_trip_identical') else 'DIFFERS'}, "
                    f"Cycles {r.get('cycles_seconds', '-')} s")
         print(f"{'PASS' if r['ok'] else 'FAIL'} {os.path.basename(path)}: {figures}", flush=True)
+        for p in r['problems']:
+            print(f'    {p}', flush=True)
+    if args.morph:
+        # Blender's importer turns the morph targets into shape keys named from mesh.extras.targetNames, with the
+        # default weights as their values; the body stays a closed solid.
+        reset_scene()
+        bpy.ops.import_scene.gltf(filepath=args.morph)
+        r = {'file': args.morph, 'ok': True, 'problems': []}
+        objs = [o for o in mesh_objects() if o.data.shape_keys]
+        if len(objs) != 1:
+            r['problems'].append(f'{len(objs)} meshes with shape keys, expected 1')
+        else:
+            keys = [k.name for k in objs[0].data.shape_keys.key_blocks][1:]  # after "Basis"
+            want = args.morph_names.split(',') if args.morph_names else keys
+            if keys != want:
+                r['problems'].append(f'shape keys {keys}, expected {want}')
+            nm = non_manifold_edges(objs[0])
+            if nm:
+                r['problems'].append(f'{nm} non-manifold edges')
+            r['shape_keys'] = keys
+        r['ok'] = not r['problems']
+        results.append(r)
+        print(f"{'PASS' if r['ok'] else 'FAIL'} {os.path.basename(args.morph)}: shape keys "
+              f"{', '.join(r.get('shape_keys', []))}", flush=True)
         for p in r['problems']:
             print(f'    {p}', flush=True)
     if args.json:

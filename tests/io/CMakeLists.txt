@@ -65,7 +65,7 @@ add_test(NAME io_morph_glb_sample COMMAND morph_glb_sample "${FISH_MORPH_SAMPLE_
 set_tests_properties(io_morph_glb_sample PROPERTIES LABELS io FIXTURES_SETUP io_morph_samples)
 if(FISH_NODE_EXECUTABLE)
   add_test(NAME io_morph_gltf_validator
-    COMMAND "${FISH_NODE_EXECUTABLE}" "${CMAKE_CURRENT_SOURCE_DIR}/gltf_validate.mjs"
+    COMMAND "${FISH_NODE_EXECUTABLE}" "${CMAKE_CURRENT_SOURCE_DIR}/gltf_validate.mjs" --no-warnings
       "${FISH_MORPH_SAMPLE_DIR}/morph_targets.glb")
 else()
   add_test(NAME io_morph_gltf_validator
