@@ -1313,8 +1313,10 @@ glm::dmat4 nodeMatrix(const tinygltf::Node& n) {
 }
 
 // The POSITION data of a mesh's primitives, placed by `world`; false when one is not float VEC3.
+constexpr std::size_t kMaxPlacedVertices = 4'000'000;
+
 bool placedPositions(const tinygltf::Model& g, const tinygltf::Mesh& mesh, const glm::dmat4& world,
-                     std::vector<glm::dvec3>& out) {
+                     std::vector<glm::dvec3>& out, std::size_t room) {
   for (const tinygltf::Primitive& prim : mesh.primitives) {
     const auto it = prim.attributes.find("POSITION");
     if (it == prim.attributes.end()) return false;
@@ -1329,6 +1331,9 @@ bool placedPositions(const tinygltf::Model& g, const tinygltf::Mesh& mesh, const
     if (a.count > 0 && (start + (a.count - 1) * stride + 12 > data.size() || start + (a.count - 1) * stride + 12 >
                                                                                   v.byteOffset + v.byteLength))
       return false;
+    if (a.count > room) throw Error(ExitCode::DataErr, "the scene places more than " + str(kMaxPlacedVertices) +
+                                                       " vertices, far more than any fishmodel model has");
+    room -= a.count;
     for (std::size_t i = 0; i < a.count; ++i) {
       float f[3];
       std::memcpy(f, data.data() + start + i * stride, sizeof f);
@@ -1345,18 +1350,30 @@ std::size_t unmatched(const std::vector<glm::dvec3>& a, const std::vector<glm::d
     bool operator==(const Key&) const = default;
   };
   struct Hash {
-    std::size_t operator()(const Key& k) const {
-      return std::hash<long long>()(k.x * 73856093LL ^ k.y * 19349663LL ^ k.z * 83492791LL);
+    std::size_t operator()(const Key& k) const {  // unsigned: wraps, never overflows
+      return static_cast<std::size_t>(static_cast<std::uint64_t>(k.x) * 73856093u ^
+                                      static_cast<std::uint64_t>(k.y) * 19349663u ^
+                                      static_cast<std::uint64_t>(k.z) * 83492791u);
     }
   };
   auto key = [&](const glm::dvec3& p) {
     return Key{static_cast<long long>(std::floor(p.x / tol)), static_cast<long long>(std::floor(p.y / tol)),
                static_cast<long long>(std::floor(p.z / tol))};
   };
+  // A cell index must fit a long long: a point farther out (or not finite) matches nothing.
+  auto inRange = [&](const glm::dvec3& p) {
+    const double lim = 1e15 * tol;
+    return std::abs(p.x) < lim && std::abs(p.y) < lim && std::abs(p.z) < lim;  // false for NaN too
+  };
   std::unordered_map<Key, std::vector<std::size_t>, Hash> grid;
-  for (std::size_t i = 0; i < b.size(); ++i) grid[key(b[i])].push_back(i);
+  for (std::size_t i = 0; i < b.size(); ++i)
+    if (inRange(b[i])) grid[key(b[i])].push_back(i);
   std::size_t count = 0;
   for (const glm::dvec3& p : a) {
+    if (!inRange(p)) {
+      ++count;
+      continue;
+    }
     const Key k = key(p);
     bool found = false;
     for (long long dx = -1; dx <= 1 && !found; ++dx)
@@ -1398,7 +1415,7 @@ void checkMeshesMatchParameters(const tinygltf::Model& g, const FishModel& model
   const int sceneIndex = g.defaultScene >= 0 ? g.defaultScene : 0;
   if (static_cast<std::size_t>(sceneIndex) < g.scenes.size())
     for (const int n : g.scenes[static_cast<std::size_t>(sceneIndex)].nodes) stack.push_back({n, glm::dmat4(1.0)});
-  std::size_t visited = 0;
+  std::size_t visited = 0, placed = 0;
   while (!stack.empty() && visited++ < g.nodes.size() * 4 + 16) {  // the checker refused cycles; a bound anyway
     const auto [n, parent] = stack.back();
     stack.pop_back();
@@ -1406,9 +1423,17 @@ void checkMeshesMatchParameters(const tinygltf::Model& g, const FishModel& model
     const glm::dmat4 world = parent * nodeMatrix(node);
     if (node.mesh >= 0) {
       std::vector<glm::dvec3>& pts = theirs[node.name];
-      if (!placedPositions(g, g.meshes[static_cast<std::size_t>(node.mesh)], world, pts))
+      const std::size_t before = pts.size();
+      bool ok = false;
+      try {
+        ok = placedPositions(g, g.meshes[static_cast<std::size_t>(node.mesh)], world, pts, kMaxPlacedVertices - placed);
+      } catch (const Error& e) {
+        throw Error(ExitCode::DataErr, w + ": " + e.what());
+      }
+      if (!ok)
         throw Error(ExitCode::DataErr, w + ": the mesh of node \"" + sanitizeLine(node.name) +
                                            "\" has no float positions (edited in another program?)");
+      placed += pts.size() - before;
     }
     for (const int c : node.children) stack.push_back({c, world});
   }
