@@ -8,6 +8,10 @@ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFISH_S
 cmake --build "$build" -j "$(nproc)"
 unset DISPLAY WAYLAND_DISPLAY
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+# LeakSanitizer's tracer (GCC 12's libsanitizer with glibc 2.36) can crash reading a thread's dynamic TLS at exit
+# ("Tracer caught signal 11"), which fails the process with no report: seen on one `render` child of
+# model_cli_tests. Not scanning TLS for pointers can only add leak reports (TLS is a root), never hide one.
+export LSAN_OPTIONS=use_tls=0
 cd "$build"
 # Leak checking is on everywhere except the window tests: there GLFW's X11/GLX path loads Mesa's driver with dlopen
 # and unloads it before LeakSanitizer runs, so the driver's few hundred bytes show up as leaks from an unknown
