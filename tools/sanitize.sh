@@ -8,15 +8,18 @@ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFISH_S
 cmake --build "$build" -j "$(nproc)"
 unset DISPLAY WAYLAND_DISPLAY
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-# LeakSanitizer's tracer (GCC 12's libsanitizer with glibc 2.36) can crash reading a thread's dynamic TLS at exit
-# ("Tracer caught signal 11"), which fails the process with no report: seen on one `render` child of
-# model_cli_tests. Not scanning TLS for pointers can only add leak reports (TLS is a root), never hide one.
-export LSAN_OPTIONS=use_tls=0
 cd "$build"
 # Leak checking is on everywhere except the window tests: there GLFW's X11/GLX path loads Mesa's driver with dlopen
 # and unloads it before LeakSanitizer runs, so the driver's few hundred bytes show up as leaks from an unknown
 # module that no suppression can name. gl_context_test.egl_terminate deliberately switches off the named workaround
 # for Mesa's eglTerminate leak (src/gl/workarounds.h), so it is left out here. Tests labelled "heavy" (the fit's
 # leave-one-out on the shared fish, tests/app/fit_loo_test.cpp: minutes each under the sanitizers) are skipped too.
-ASAN_OPTIONS=detect_leaks=1 ctest --output-on-failure --no-tests=error -j 2 --timeout 900 -LE 'window|heavy' -E egl_terminate
+# LeakSanitizer's own tracer (GCC 12's libsanitizer, glibc 2.36) crashes at the exit of one `render` child of
+# ModelCliFish/coraltrout ("Tracer caught signal 11", no report, exit 1; 5 of 5 runs under ctest, never when the same
+# command runs by hand); LSAN_OPTIONS=use_tls=0 avoids it but then reports GDAL's thread-local buffers as leaks
+# everywhere. That one case runs in the normal build (tools/test.sh) and here without leak checking.
+asan_skip='egl_terminate|ModelCliFish.BuildThenRenderSilhouetteMatchesTheMasks/coraltrout'
+ASAN_OPTIONS=detect_leaks=1 ctest --output-on-failure --no-tests=error -j 2 --timeout 900 -LE 'window|heavy' -E "$asan_skip"
+ASAN_OPTIONS=detect_leaks=0 ctest --output-on-failure --no-tests=error -j 2 --timeout 900 \
+  -R 'ModelCliFish.BuildThenRenderSilhouetteMatchesTheMasks/coraltrout'
 ASAN_OPTIONS=detect_leaks=0 ctest --output-on-failure --no-tests=error -j 2 --timeout 900 -L window
