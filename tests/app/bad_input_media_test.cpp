@@ -50,7 +50,6 @@ using test::toString;
 
 namespace {
 
-constexpr double kMiB = 1024.0 * 1024.0;
 
 std::string mib(std::uint64_t bytes) { return std::to_string((bytes + (1 << 20) - 1) >> 20); }
 std::span<const std::uint8_t> bytesOf(const std::string& s) {
@@ -607,7 +606,6 @@ TEST_P(Catalogue, Case) {
   if (opt.seconds == test::ChildOptions{}.seconds) opt.seconds = 120;
   const test::ChildResult r = test::runFishmodel(test::caseArgs(c.args, dir), scratch, opt);
   const double rssMb = static_cast<double>(r.maxRssKb) / 1024.0;
-  const double goalMb = std::min(50.0 * static_cast<double>(input) / kMiB + 300.0, 1536.0);
   if (std::getenv("FISH_CATALOGUE_VERBOSE"))
     std::fprintf(stderr, "%s: exit %d, peak RSS %.1f MiB, input %llu bytes, %.2f s: %s", c.name.c_str(), r.status,
                  rssMb, static_cast<unsigned long long>(input), r.wallSeconds,
@@ -616,8 +614,7 @@ TEST_P(Catalogue, Case) {
   RecordProperty("input_bytes", std::to_string(input));
 
   test::expectOutcome(r, c.code, c.needle);
-  // Memory is not measured under ASan (test::kUnderAsan).
-  if (!test::kUnderAsan) EXPECT_LE(rssMb, goalMb) << "peak RSS over the goal for " << input << " input bytes";
+  test::expectPeakRssWithinBudget(r, input);  // issue 8's goal (not under ASan, test::kUnderAsan)
   if (c.maxRssMb > 0 && !test::kUnderAsan) EXPECT_LE(rssMb, c.maxRssMb) << "peak RSS: the input was read whole?";
 
   test::expectSameFolder(before, snapshot(dir), c.outputs);

@@ -30,6 +30,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/app_test_util.h"
+#include "app/catalogue_inputs.h"
 #include "io/io_test_model.h"
 #include "io/io_test_project.h"
 #include "io/model_database.h"
@@ -45,8 +46,6 @@ using namespace fish;
 namespace {
 
 // ---- inputs the cases break -----------------------------------------------------------------------------------
-
-std::string toString(const std::vector<std::uint8_t>& v) { return std::string(v.begin(), v.end()); }
 
 const std::string& samplePhoto() {
   static const std::string s = test::slurp(fs::path(FISH_SOURCE_DIR) / "data" / "sample" / "photo.png");
@@ -73,22 +72,16 @@ std::string tinyJpeg() {
   return out;
 }
 
-const FishModel& builtModel() {
-  static const FishModel m = io::test::makeBuiltModel();
-  return m;
-}
-const std::string& builtGlb() {
-  static const std::string s =
-      toString(io::encodeModelGlb(builtModel(), bodyMesh(builtModel()), finMeshes(builtModel())));
-  return s;
-}
-const std::string& handGlb() {
-  static const std::string s = [] {
-    const FishModel m = io::test::makeHandModel();
-    return toString(io::encodeModelGlb(m, bodyMesh(m), finMeshes(m)));
-  }();
-  return s;
-}
+// The built and the hand-made model, the full project and the case helpers: app/catalogue_inputs.h (shared with
+// bad_input_media_test.cpp).
+using test::builtGlb;
+using test::builtModel;
+using test::Files;
+using test::files;
+using test::handGlb;
+using test::projectText;
+using test::projectWith;
+using test::toString;
 
 // The built model's file with one change to its JSON chunk.
 std::string glbWith(const std::function<void(json&)>& edit) {
@@ -117,16 +110,6 @@ std::string withU32(std::string s, std::size_t at, std::uint32_t v) {
 }
 std::string binChunkAt(const std::string& glb) { return std::to_string(20 + io::test::u32At(glb, 12)); }
 
-const std::string& projectText() {
-  static const std::string s = io::serializeProject(io::test::makeFullProject());
-  return s;
-}
-std::string projectWith(const std::function<void(json&)>& edit) {
-  json j = json::parse(projectText());
-  edit(j);
-  return j.dump();
-}
-
 std::string maskPng(int w, int h, bool inside) {
   Mask m(w, h);
   if (inside) m.data.assign(m.data.size(), 255);
@@ -150,8 +133,6 @@ std::string pngHeader(std::uint32_t w, std::uint32_t h) {
 
 // ---- the table ------------------------------------------------------------------------------------------------
 
-using Files = std::vector<std::pair<std::string, std::string>>;  // relative path, bytes
-
 struct Case {
   std::string name;
   int code;
@@ -166,14 +147,6 @@ struct Case {
   std::string stdoutPath = {};                            // the child's stdout (e.g. /dev/full); default: captured
 };
 
-std::function<void(const fs::path&)> files(Files f) {
-  return [f = std::move(f)](const fs::path& dir) {
-    for (const auto& [rel, bytes] : f) {
-      fs::create_directories((dir / rel).parent_path());
-      test::writeBytes(dir / rel, bytes);
-    }
-  };
-}
 // Files, then a database folder `db` holding models (name, .glb bytes) with a current index.
 std::function<void(const fs::path&)> withDb(Files f, Files models) {
   return [f = std::move(f), models = std::move(models)](const fs::path& dir) {
@@ -949,37 +922,19 @@ TEST_P(Catalogue, Case) {
   const test::FolderSnapshot before = test::snapshotFolder(dir);
   const std::uint64_t inputBytes = test::folderBytes(dir);
 
-  auto expand = [&](const std::string& a) {
-    const std::size_t at = a.find('@');
-    return at == std::string::npos ? a : a.substr(0, at) + (dir / a.substr(at + 1)).string();
-  };
-  std::vector<std::string> args;
-  for (const std::string& a : c.args) args.push_back(expand(a));
+  const std::vector<std::string> args = test::caseArgs(c.args, dir);
   test::ChildOptions opt;
   opt.asNobody = c.asNobody;
   opt.cwd = dir;  // the no-argument default writes ./fishmodel-sample
   opt.limits = c.limits;
   opt.stdoutPath = c.stdoutPath;
-  for (const auto& [k, v] : c.env) opt.env.emplace_back(k, expand(v));
+  for (const auto& [k, v] : c.env) opt.env.emplace_back(k, test::caseArgs({v}, dir).front());
   const test::ChildResult r = test::runFishmodel(args, scratch, opt);
   if (std::getenv("FISH_CATALOGUE_VERBOSE"))
     std::fprintf(stderr, "%s: exit %d, peak RSS %ld KiB: %s", c.name.c_str(), r.status, r.maxRssKb,
                  (r.err.empty() ? r.out.substr(0, 300) + "\n" : r.err).c_str());
 
-  EXPECT_EQ(r.signal, 0) << "killed by signal " << r.signal << "; stderr: " << r.err;
-  EXPECT_LT(r.status, 128) << r.err;
-  EXPECT_EQ(r.status, c.code) << "stderr: " << r.err << "\nstdout: " << r.out;
-  if (c.code == 0) {
-    EXPECT_NE(r.out.find(c.needle), std::string::npos) << "'" << c.needle << "' not in stdout: " << r.out;
-    EXPECT_TRUE(r.err.empty()) << r.err;
-  } else {
-    EXPECT_NE(r.err.find(c.needle), std::string::npos) << "'" << c.needle << "' not in stderr: " << r.err;
-    EXPECT_EQ(r.err.rfind("fishmodel: ", 0), 0u) << r.err;
-    // One line of message, plus the --help hint after a usage error; nothing on stdout.
-    const auto lines = std::count(r.err.begin(), r.err.end(), '\n');
-    EXPECT_EQ(lines, c.code == 64 ? 2 : 1) << r.err;
-    EXPECT_TRUE(r.out.empty()) << r.out;
-  }
+  test::expectOutcome(r, c.code, c.needle);
   test::expectSameFolder(before, test::snapshotFolder(dir), c.mayChange);
   test::expectPeakRssWithinBudget(r, inputBytes);
   if (c.check) c.check(dir);

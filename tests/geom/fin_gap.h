@@ -7,8 +7,8 @@
 //    bending the fin near its root to follow); this measures how far the fin model itself is from the body it
 //    belongs to, which is what blending moves and re-attachment corrects. The root runs along the body: on the back
 //    or belly outline for median fins, across the flank for a pectoral fin, along the tail end for the caudal.
-//  - gap of a root point: its Euclidean 3D distance to the body mesh's surface (bodyMesh: nearest point on any
-//    triangle). Unsigned, so a root that sinks into the body counts like one that floats. For a median fin (z = 0)
+//  - gap of a root point: its Euclidean 3D distance to the body mesh's surface (geom's closestPointOnMesh).
+//    Unsigned, so a root that sinks into the body counts like one that floats. For a median fin (z = 0)
 //    this is the distance in the photo plane to the body's side-view silhouette; for a paired fin (z = depth) it
 //    combines the photo-plane and the depth mismatch (FinGap reports both parts too).
 //  - gap of a fin: the largest gap of its root points, divided by the body length L = axis length (photo px).
@@ -27,44 +27,6 @@
 #include "geom/model_builder.h"
 
 namespace fish::test {
-
-// Closest point to p on triangle abc (Ericson, Real-Time Collision Detection, 5.1.5).
-inline glm::dvec3 closestOnTriangle(glm::dvec3 p, glm::dvec3 a, glm::dvec3 b, glm::dvec3 c) {
-  const glm::dvec3 ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = glm::dot(ab, ap), d2 = glm::dot(ac, ap);
-  if (d1 <= 0.0 && d2 <= 0.0) return a;
-  const glm::dvec3 bp = p - b;
-  const double d3 = glm::dot(ab, bp), d4 = glm::dot(ac, bp);
-  if (d3 >= 0.0 && d4 <= d3) return b;
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) return a + (d1 / (d1 - d3)) * ab;
-  const glm::dvec3 cp = p - c;
-  const double d5 = glm::dot(ab, cp), d6 = glm::dot(ac, cp);
-  if (d6 >= 0.0 && d5 <= d6) return c;
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) return a + (d2 / (d2 - d6)) * ac;
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0) return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
-  const double denom = 1.0 / (va + vb + vc);
-  return a + ab * (vb * denom) + ac * (vc * denom);
-}
-
-// Nearest point of the mesh's surface to p.
-inline glm::dvec3 closestOnMesh(const MeshData& mesh, glm::dvec3 p) {
-  double best = std::numeric_limits<double>::infinity();
-  glm::dvec3 q(0.0);
-  for (std::size_t t = 0; t + 2 < mesh.indices.size(); t += 3) {
-    const glm::dvec3 c = closestOnTriangle(p, glm::dvec3(mesh.positions[mesh.indices[t]]),
-                                           glm::dvec3(mesh.positions[mesh.indices[t + 1]]),
-                                           glm::dvec3(mesh.positions[mesh.indices[t + 2]]));
-    const double d = glm::length(c - p);
-    if (d < best) {
-      best = d;
-      q = c;
-    }
-  }
-  return q;
-}
 
 // Largest z of the mesh's surface above the photo-plane point (world x, y), i.e. where a ray from the side-view
 // camera first meets it; false when the side view of the mesh does not cover the point.
@@ -111,7 +73,7 @@ inline std::vector<FinGap> finRootGaps(const FishModel& model) {
     g.kind = fin.kind;
     for (const FinRootSection& r : fm.root) {
       const glm::dvec3 p(r.placed);
-      const glm::dvec3 q = closestOnMesh(body, p);
+      const glm::dvec3 q = closestPointOnMesh(body, p);
       const double d = glm::length(q - p) / L;
       ++g.points;
       if (d >= g.gap) {
