@@ -68,10 +68,7 @@ std::optional<Facing> facingFromCaudal(const Mask& body, const Mask& caudal) {
   if (body.width != caudal.width || body.height != caudal.height) return std::nullopt;
   const ShapeMoments b = maskMoments(body), c = maskMoments(caudal);
   if (!(b.area > 0.0) || !(c.area > 0.0)) return std::nullopt;
-  double deg = b.axisDegrees();
-  if (b.elongation() < 1.5 || std::abs(deg) > 20.0) deg = 0.0;  // the builder's kMinAnisotropy, kMaxAutoTiltDegrees
-  const double t = deg * std::numbers::pi / 180.0;
-  const double along = glm::dot(c.centroid - b.centroid, glm::dvec2(std::cos(t), std::sin(t)));
+  const double along = glm::dot(c.centroid - b.centroid, bodyAxisDirection(b));  // the builder's axis rule
   if (!(std::abs(along) > 1e-9)) return std::nullopt;
   return along < 0.0 ? Facing::Right : Facing::Left;
 }

@@ -21,8 +21,6 @@ namespace {
 constexpr int kMinContourPoints = 16;
 constexpr double kBaseDistance = 3.0;       // px: fin-outline samples this close to the body outline form the base
 constexpr double kFlankBaseFraction = 0.15;  // of a flank fin's axial extent, from its snout-most point
-constexpr double kMaxAutoTiltDegrees = 20.0;
-constexpr double kMinAnisotropy = 1.5;      // principal moments ratio below which the axis is taken horizontal
 constexpr int kOutlineSamplesPerSpan = 32;  // dense polyline of the body outline for slicing
 constexpr double kDegToRad = std::numbers::pi / 180.0;
 
@@ -71,17 +69,6 @@ void project(const std::vector<glm::dvec2>& poly, const AxisFrame& f, std::vecto
 }
 
 // Principal direction of the polygon's area (unit, non-negative x) and the anisotropy (major / minor moment).
-glm::dvec2 principalDirection(const ShapeMoments& m, double& anisotropy) {
-  const double tr = m.xx + m.yy, det = m.xx * m.yy - m.xy * m.xy;
-  const double disc = std::sqrt(std::max(0.0, 0.25 * tr * tr - det));
-  const double l1 = 0.5 * tr + disc, l2 = 0.5 * tr - disc;
-  anisotropy = l2 > 0.0 ? l1 / l2 : std::numeric_limits<double>::infinity();
-  const double theta = 0.5 * std::atan2(2.0 * m.xy, m.xx - m.yy);
-  glm::dvec2 d(std::cos(theta), std::sin(theta));
-  if (d.x < 0.0) d = -d;
-  return d;
-}
-
 // Thickness profile across direction e at `stations` equally spaced positions over the polygon's extent along e.
 std::vector<double> thicknessProfile(const std::vector<glm::dvec2>& poly, glm::dvec2 origin, glm::dvec2 e,
                                      int stations) {
@@ -377,7 +364,8 @@ void checkParams(const ModelParams& p) {
   if (p.tiltDegrees && !(*p.tiltDegrees >= -45.0 && *p.tiltDegrees <= 45.0)) bad("tilt must be -45..45 degrees");
   if (p.depthProfile != DepthProfile::Paper && p.depthProfile != DepthProfile::Natural)
     bad("depth profile must be paper or natural");
-  if (!(p.lengthMetres >= 0.001 && p.lengthMetres <= 100.0)) bad("length must be 0.001..100 metres");
+  if (!(p.lengthMetres >= kMinLengthMetres && p.lengthMetres <= kMaxLengthMetres))
+    bad("length must be 0.001..100 metres");
 }
 
 std::string_view depthProfileName(DepthProfile p) { return p == DepthProfile::Natural ? "natural" : "paper"; }
@@ -496,11 +484,7 @@ ClosedBSpline ellipseSection(double a, double b, int controlPoints) {
 bool headRightFromOutline(const ClosedBSpline& outline) {
   const std::vector<glm::dvec2> poly = densePolyline(outline);
   const ShapeMoments m = polygonMoments(poly);
-  double aniso = 0.0;
-  glm::dvec2 e = principalDirection(m, aniso);
-  const double tilt = std::atan2(e.y, e.x) / kDegToRad;
-  if (aniso < kMinAnisotropy || std::abs(tilt) > kMaxAutoTiltDegrees) e = {1.0, 0.0};
-  return headAtPositiveEnd(poly, m.centroid, e);
+  return headAtPositiveEnd(poly, m.centroid, bodyAxisDirection(m));
 }
 
 BodyAxis computeBodyAxis(const ClosedBSpline& outline, const ModelParams& params,
@@ -508,13 +492,8 @@ BodyAxis computeBodyAxis(const ClosedBSpline& outline, const ModelParams& params
   const std::vector<glm::dvec2> poly = densePolyline(outline);
   const ShapeMoments m = polygonMoments(poly);
   if (!(m.area > 0.0)) dataError("the body outline encloses no area");
-  double aniso = 0.0;
-  glm::dvec2 e = principalDirection(m, aniso);  // non-negative x
-  double autoTilt = std::atan2(e.y, e.x) / kDegToRad;
-  if (aniso < kMinAnisotropy || std::abs(autoTilt) > kMaxAutoTiltDegrees) {
-    autoTilt = 0.0;
-    e = {1.0, 0.0};
-  }
+  const glm::dvec2 e = bodyAxisDirection(m);  // non-negative x; (1, 0) for a round or steep body
+  const double autoTilt = std::atan2(e.y, e.x) / kDegToRad;
 
   BodyAxis ax;
   if (params.headRight) {
@@ -611,7 +590,9 @@ FishModel buildModel(const Project& project, const ModelParams& params) {
   return m;
 }
 
-std::vector<glm::dvec2> finPolygon(const FinModel& fin) { return fin.outline.sample(4 * fin.outline.size()); }
+std::vector<glm::dvec2> finPolygon(const FinModel& fin) {
+  return fin.outline.sample(std::min<std::size_t>(4 * fin.outline.size(), kMaxFinPolygonSamples));
+}
 
 std::vector<glm::vec3> sectionCurveWorld(const FishModel& model, int k, int samples) {
   std::vector<glm::vec3> out;

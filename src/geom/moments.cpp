@@ -1,6 +1,7 @@
 // Area moments of polygons and masks. See moments.h.
 #include "moments.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -34,6 +35,19 @@ ShapeMoments ShapeMoments::scaled(glm::dvec2 s) const {
   m.xy = xy * s.x * s.y;
   m.yy = yy * s.y * s.y;
   return m;
+}
+
+glm::dvec2 bodyAxisDirection(const ShapeMoments& m) {
+  const double tr = m.xx + m.yy, det = m.xx * m.yy - m.xy * m.xy;
+  const double disc = std::sqrt(std::max(0.0, 0.25 * tr * tr - det));
+  const double l1 = 0.5 * tr + disc, l2 = 0.5 * tr - disc;
+  const double elongation = l2 > 0.0 ? l1 / l2 : std::numeric_limits<double>::infinity();
+  const double theta = 0.5 * std::atan2(2.0 * m.xy, m.xx - m.yy);
+  glm::dvec2 d(std::cos(theta), std::sin(theta));
+  if (d.x < 0.0) d = -d;
+  if (elongation < kMinAxisElongation || std::abs(std::atan2(d.y, d.x) / kDegToRad) > kMaxAutoTiltDegrees)
+    return {1.0, 0.0};
+  return d;
 }
 
 ShapeMoments maskMoments(const Mask& mask) {

@@ -21,6 +21,13 @@ struct ShapeMoments {
   // The moments of the region mapped by x' = s.x x, y' = s.y y (s > 0).
   ShapeMoments scaled(glm::dvec2 s) const;
 };
+// The direction of a body's axis, as the builder takes it (computeBodyAxis) and the fit's facing rule does
+// (facingFromCaudal): the principal axis with non-negative x; the photo's x axis (1, 0) when the region is nearly
+// round (principal variances within kMinAxisElongation) or the axis tilts beyond kMaxAutoTiltDegrees (the paper
+// assumes a horizontal fish; such a tilt is the fins' doing, not the body's).
+inline constexpr double kMinAxisElongation = 1.5;
+inline constexpr double kMaxAutoTiltDegrees = 20.0;
+glm::dvec2 bodyAxisDirection(const ShapeMoments& m);
 // Of a mask's inside pixels as unit squares (raster frame). Empty mask: area 0.
 ShapeMoments maskMoments(const Mask& mask);
 // Of a simple polygon (either orientation; Green's theorem). Fewer than 3 points or an area below 1e-12: area 0.
