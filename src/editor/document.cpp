@@ -194,6 +194,7 @@ bool Document::setModelParams(const ModelParams& params, std::string label) {
       ModelParams sectionsPart = params, oldSectionsPart = old;
       sectionsPart.depthScale = oldSectionsPart.depthScale = 1.0;
       sectionsPart.eyes = oldSectionsPart.eyes = true;  // showing the eyes or not changes no section
+      sectionsPart.lengthMetres = oldSectionsPart.lengthMetres = kDefaultLengthMetres;  // the export's scale only
       m->params = params;
       if (sectionsPart != oldSectionsPart) rebuildSections(*m);  // the depth scale alone is applied when lofting
     }

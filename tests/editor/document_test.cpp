@@ -666,6 +666,19 @@ TEST(ModelCommands, ThicknessDepthProfileAndEyes) {
   EXPECT_TRUE(d.model()->params.eyes);
   ASSERT_TRUE(d.undo());
   EXPECT_FALSE(d.model()->eye);
+
+  // The export length (viewer frame) is a scale of the file only: a cross-section dragged by hand stays as it is
+  // (rebuilding the sections would lose it), and undo brings the old length back.
+  d.moveSectionPoint(10, 2, d.model()->sections[10].shape.control[2] + glm::dvec2(0.0, 4.0), true, 1);
+  const std::vector<BodySection> dragged = d.model()->sections;
+  ModelParams longer = d.modelParams();
+  longer.lengthMetres = 1.25;
+  ASSERT_TRUE(d.setModelParams(longer, "Export length"));
+  EXPECT_EQ(d.model()->params.lengthMetres, 1.25);
+  EXPECT_EQ(d.model()->sections, dragged);
+  ASSERT_TRUE(d.undo());
+  EXPECT_EQ(d.model()->params.lengthMetres, kDefaultLengthMetres);
+  EXPECT_EQ(d.model()->sections, dragged);
 }
 
 TEST(ModelCommands, SaveThenOpenModelIsEditable) {
