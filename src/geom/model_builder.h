@@ -148,8 +148,9 @@ struct FinMesh {
   std::vector<FinRootSection> root;  // along the root, in outline order (at its two ends front = back = centre)
 };
 // Each fin is a thin closed solid (OpenMesh, like the body):
-//   1. Its outline sampled at 4 N points (finPolygon; simple: checked when built), ear-clipped, refined in its plane
-//      (long edges split, Delaunay flips, smoothing) so it has inner vertices; every triangle gets one.
+//   1. Its outline sampled at 4 N points, at most 128 (finPolygon; simple: checked when built), ear-clipped,
+//      refined in its plane (long edges split, Delaunay flips, smoothing) so it has inner vertices; every triangle
+//      gets one.
 //   2. The root: the outline samples between the ones nearest to baseA and baseB, on the side nearer to the base
 //      line; the rest of the outline is the rim.
 //   3. Thickness T = settings.thicknessPercent of the axis length at the root (down to sqrt(0.05) T over the root's
@@ -184,6 +185,9 @@ double maxFinRootGap(const MeshData& body, const std::vector<FinMesh>& fins);
 std::vector<MeshData> eyeMeshes(const FishModel& model);
 
 // Sample points of a fin outline used by finMeshes (4 N points at t = i / 4N).
+// A fin's outline as a polygon: 4 N samples of its spline (N control points), at most kMaxFinPolygonSamples (a blend's
+// fins interpolate 96 canonical points; 384 samples made their solids cost 200 ms a preview, for no visible detail).
+inline constexpr std::size_t kMaxFinPolygonSamples = 128;
 std::vector<glm::dvec2> finPolygon(const FinModel& fin);
 
 }  // namespace fish
