@@ -4,7 +4,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -85,11 +84,9 @@ namespace {
 constexpr int kMaxFitSize = 16384;
 
 double doubleOption(std::string_view option, std::string_view v) {
-  double d = 0.0;
-  const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), d);
-  if (ec != std::errc() || end != v.data() + v.size() || !std::isfinite(d))
-    usage(std::string(option) + " must be a number, got '" + std::string(v) + "'");
-  return d;
+  const std::optional<double> d = parseDouble(v);
+  if (!d) usage(std::string(option) + " must be a number, got '" + std::string(v) + "'");
+  return *d;
 }
 
 struct FitArgs {
@@ -213,6 +210,38 @@ std::vector<double> loadStartWeights(const fs::path& file, const std::vector<std
   return w;
 }
 
+// The facing when --head is auto: from the caudal fin's mask (--caudal, which must be usable, or segment's
+// caudal_mask.png beside a target named body_mask.png, used when it is), else left to the fit (both facings, the
+// lower E). Sets a.options.facing and returns the mask it came from.
+std::optional<fs::path> resolveFacing(FitArgs& a, const Mask& target) {
+  if (a.options.facing != Facing::Auto) return std::nullopt;
+  if (!a.caudal.empty()) {
+    const Mask caudal = seg::loadMask(a.caudal);
+    if (caudal.width != target.width || caudal.height != target.height)
+      throw Error(ExitCode::DataErr, io::displayPath(a.caudal) + ": caudal mask is " + std::to_string(caudal.width) +
+                                         "x" + std::to_string(caudal.height) + " but the target is " +
+                                         std::to_string(target.width) + "x" + std::to_string(target.height));
+    const std::optional<Facing> f = facingFromCaudal(target, caudal);
+    if (!f)
+      throw Error(ExitCode::DataErr, io::displayPath(a.caudal) +
+                                         ": caudal mask is empty or centred on the body (it shows no facing)");
+    a.options.facing = *f;
+    return a.caudal;
+  }
+  if (a.target.filename() != "body_mask.png") return std::nullopt;
+  const fs::path beside = a.target.parent_path() / "caudal_mask.png";
+  std::error_code ec;
+  if (!fs::is_regular_file(beside, ec)) return std::nullopt;
+  try {
+    const std::optional<Facing> f = facingFromCaudal(target, seg::loadMask(beside));
+    if (!f) return std::nullopt;
+    a.options.facing = *f;
+    return beside;
+  } catch (const Error&) {
+    return std::nullopt;  // not usable (unreadable, not a mask): the facing is fitted instead, as without one
+  }
+}
+
 }  // namespace
 
 int runFit(std::span<const std::string_view> args) {
@@ -237,40 +266,8 @@ int runFit(std::span<const std::string_view> args) {
     throw Error(ExitCode::DataErr, io::displayPath(a.target) + ": target mask is " +
                                        (target.area() == 0 ? "empty" : "all inside") + " after resampling to --size");
 
-  // The facing: --head, else the caudal fin's mask (--caudal, or segment's caudal_mask.png beside its
-  // body_mask.png), else both fitted and the lower E kept.
-  std::string facingSource = a.options.facing == Facing::Auto ? "error" : "head";
-  fs::path caudalUsed;
-  if (a.options.facing == Facing::Auto) {
-    if (!a.caudal.empty()) {
-      const Mask caudal = seg::loadMask(a.caudal);
-      if (caudal.width != original.width || caudal.height != original.height)
-        throw Error(ExitCode::DataErr, io::displayPath(a.caudal) + ": caudal mask is " + std::to_string(caudal.width) +
-                                           "x" + std::to_string(caudal.height) + " but the target is " +
-                                           std::to_string(original.width) + "x" + std::to_string(original.height));
-      const std::optional<Facing> f = facingFromCaudal(original, caudal);
-      if (!f)
-        throw Error(ExitCode::DataErr, io::displayPath(a.caudal) +
-                                           ": caudal mask is empty or centred on the body (it shows no facing)");
-      a.options.facing = *f;
-      caudalUsed = a.caudal;
-    } else if (a.target.filename() == "body_mask.png") {
-      const fs::path beside = a.target.parent_path() / "caudal_mask.png";
-      std::error_code ec;
-      if (fs::is_regular_file(beside, ec)) {
-        try {
-          const std::optional<Facing> f = facingFromCaudal(original, seg::loadMask(beside));
-          if (f) {
-            a.options.facing = *f;
-            caudalUsed = beside;
-          }
-        } catch (const Error&) {
-          // Not usable (unreadable, not a mask): the facing is fitted instead, as without one.
-        }
-      }
-    }
-    if (!caudalUsed.empty()) facingSource = "caudal";
-  }
+  const std::optional<fs::path> caudalUsed = resolveFacing(a, original);
+  const std::string facingSource = caudalUsed ? "caudal" : a.options.facing == Facing::Auto ? "error" : "head";
 
   io::ModelDatabase db(a.db, /*create=*/false);
   for (const io::ModelEntry& e : db.list())
@@ -343,7 +340,7 @@ int runFit(std::span<const std::string_view> args) {
                               {"evaluator", a.cpu ? "cpu" : "gpu"},
                               {"size", {target.width, target.height}},
                               {"total_seconds", since(t0)}};
-  if (!caudalUsed.empty()) out["caudal_mask"] = io::displayPath(caudalUsed);
+  if (caudalUsed) out["caudal_mask"] = io::displayPath(*caudalUsed);
   printJson(out);
   return 0;
 }

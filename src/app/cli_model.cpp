@@ -149,7 +149,7 @@ BuildArgs parseBuild(std::span<const std::string_view> args) {
     } else if (arg == "--length") {
       const std::string_view v = value();
       const std::optional<double> len = parseDouble(v);
-      if (!len || !(*len >= 0.001 && *len <= 100.0))
+      if (!len || !(*len >= kMinLengthMetres && *len <= kMaxLengthMetres))
         usage("--length must be a number 0.001..100 (metres, tail to snout), got '" + std::string(v) + "'");
       a.params.lengthMetres = *len;
     } else if (arg == "--fin-thickness") {

@@ -39,6 +39,7 @@ enum class DepthProfile : std::uint8_t { Paper = 0, Natural };
 double naturalDepthFactor(double s);
 
 inline constexpr double kDefaultLengthMetres = 0.3;
+inline constexpr double kMinLengthMetres = 0.001, kMaxLengthMetres = 100.0;
 
 struct ModelParams {
   int sections = 40;        // K: cross-sections along the body axis, 2..400

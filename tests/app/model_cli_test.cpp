@@ -222,7 +222,7 @@ TEST_F(ModelCli, BuildParamsAreApplied) {
   EXPECT_EQ(j["fin_root_gap"]["px"].get<double>(), 0.0);
 }
 
-// --depth-profile, --fin-thickness and --no-eyes reach the model file; the eye found on the dolphinfish photo (a
+// --depth-profile, --fin-thickness, --no-eyes and --length reach the model file; the eye found on the dolphinfish photo (a
 // dark disc near the snout) becomes two eye meshes unless --no-eyes.
 TEST_F(ModelCli, LookOptionsAreApplied) {
   const fs::path fishDir = fs::path(FISH_DATA_DIR) / "dolphinfish";
@@ -236,7 +236,7 @@ TEST_F(ModelCli, LookOptionsAreApplied) {
   EXPECT_GT(withEyes["eye"]["radius"].get<double>(), 2.0);
   const std::string eyesFile = slurp(tmp / "eyes.glb");
   EXPECT_NE(eyesFile.find("\"eye_twin\""), std::string::npos);
-  r = run("build " + in + " -o " + quote(tmp / "plain.glb") + " --no-eyes --depth-profile natural --fin-thickness 3",
+  r = run("build " + in + " -o " + quote(tmp / "plain.glb") + " --no-eyes --depth-profile natural --fin-thickness 3 --length 0.5",
           tmp);
   ASSERT_EQ(r.status, 0) << r.err;
   const nlohmann::json plain = nlohmann::json::parse(r.out);
@@ -248,6 +248,8 @@ TEST_F(ModelCli, LookOptionsAreApplied) {
   EXPECT_NE(plainFile.find("\"depth_profile\":\"natural\""), std::string::npos);
   EXPECT_NE(plainFile.find("\"thickness_percent\":3"), std::string::npos);
   EXPECT_NE(plainFile.find("\"eyes\":false"), std::string::npos);
+  EXPECT_NE(plainFile.find("\"length_m\":0.5"), std::string::npos);
+  EXPECT_EQ(eyesFile.find("\"length_m\""), std::string::npos);  // the default is not written
   // Three-quarter renders say where their camera was.
   r = run("render " + quote(tmp / "eyes.glb") + " -o " + quote(tmp / "tq.png") + " --view three-quarter --size 80x50",
           tmp);
@@ -309,6 +311,11 @@ TEST_F(ModelCli, BadBuildInputs) {
   expectRefused(base + " --fin-thickness 11", 64, "--fin-thickness", out);
   expectRefused(base + " --fin-thickness nan", 64, "--fin-thickness", out);
   expectRefused(base + " --fin-thickness", 64, "needs a value", out);
+  expectRefused(base + " --length 0", 64, "--length must be a number 0.001..100", out);
+  expectRefused(base + " --length 101", 64, "--length must be a number 0.001..100", out);
+  expectRefused(base + " --length 0.3m", 64, "--length must be a number 0.001..100", out);
+  expectRefused(base + " --length inf", 64, "--length must be a number 0.001..100", out);
+  expectRefused(base + " --length", 64, "needs a value", out);
   expectRefused("build " + photoAndBody(), 64, "-o", out);
   expectRefused("build -o " + quote(out), 64, "missing PHOTO", out);
   expectRefused("build " + quote(fs::path(FISH_DATA_DIR) / "clownfish" / "photo.png") + " -o " + quote(out), 64,
