@@ -13,9 +13,9 @@ For each file:
   4. The viewer convention: the body length_m (0.3 m) long along Blender's Y, centred, snout at -Y, a dorsal
      fin above (+Z).
   5. A round trip through Blender (import, export with Include > Custom Properties): `fishmodel render` of the
-     re-export draws exactly the original's silhouette, the Khronos validator gives it 0 errors and 0 warnings and
-     `fishmodel db add` takes it; a re-export without custom
-     properties, or with the body edited in Blender, is refused (exit 65, one line saying why).
+     re-export draws exactly the original's pixels (silhouette and textured side view), the Khronos validator gives
+     it 0 errors and 0 warnings and `fishmodel db add` takes it; a re-export without custom properties, or with the
+     body edited in Blender, is refused (exit 65, one line saying why).
   6. The silhouettes (alpha) of the two renders agree: IoU >= 0.9 (same camera; they differ by antialiasing, the
      texture's alpha cut at the fins' rims and Cycles' sampling noise).
 Prints one line per file and the figures; exit status 0 when every check passed, 1 otherwise, 77 (CTest's
@@ -213,17 +213,22 @@ def round_trip(path, args, stem, problem, result):
         v = subprocess.run([node, validator, '--no-warnings', kept], capture_output=True, text=True)
         if v.returncode != 0:
             problem(f'the Khronos validator refuses the Blender re-export: {(v.stdout + v.stderr).strip()[-400:]}')
-    silhouettes = []
-    for f in (path, kept):
-        png = os.path.join(args.work, f'{stem}_{os.path.basename(f)}_sil.png')
-        r = fishmodel_run(args, ['render', f, '--silhouette', '-o', png])
-        if r.returncode != 0:
-            problem(f'fishmodel render of the Blender re-export failed ({r.returncode}): {r.stderr.strip()}')
-            return
-        silhouettes.append(load_pixels(png))
-    result['round_trip_identical'] = bool((silhouettes[0] == silhouettes[1]).all())
-    if not result['round_trip_identical']:
-        problem('the Blender re-export renders differently from the original')
+    # The silhouette (the shape came back) and the textured side view (each part's texture came back, found by name
+    # after Blender reordered the images): the same pixels as the original's.
+    identical = True
+    for kind, extra in (('sil', ['--silhouette']), ('colour', [])):
+        renders = []
+        for f in (path, kept):
+            png = os.path.join(args.work, f'{stem}_{os.path.basename(f)}_{kind}.png')
+            r = fishmodel_run(args, ['render', f, '-o', png] + extra)
+            if r.returncode != 0:
+                problem(f'fishmodel render of {os.path.basename(f)} failed ({r.returncode}): {r.stderr.strip()}')
+                return
+            renders.append(load_pixels(png))
+        if renders[0].shape != renders[1].shape or not (renders[0] == renders[1]).all():
+            identical = False
+            problem(f'the Blender re-export renders differently from the original ({kind})')
+    result['round_trip_identical'] = identical
     db = os.path.join(args.work, f'{stem}_db')
     r = fishmodel_run(args, ['db', 'add', kept, '--db', db])
     if r.returncode != 0:
